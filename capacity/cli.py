@@ -1,0 +1,111 @@
+"""``capacity`` command line: ``capacity run [STUDY] [--out DIR] [--jobs N]``.
+
+Exit codes: 0 done; 1 a safety invariant failed or SUMO could not run; 2 bad input (one
+line naming the file and the field, nothing written).
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import importlib.metadata
+import shutil
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+from capacity.charts import headway_chart
+from capacity.errors import SafetyViolation, StudyError
+from capacity.report import console_table, write_tables
+from capacity.runspec import corridor_of
+from capacity.study import QUICKSTART, Study, load_study
+from capacity.sweep import run_study
+from networks.build import build_network
+from networks.lrt import CorridorSpec
+
+
+def _parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(prog="capacity", description=__doc__.splitlines()[0])
+    sub = parser.add_subparsers(dest="command", required=True)
+    run = sub.add_parser("run", help="run a capacity study (the quickstart by default)")
+    run.add_argument("study", nargs="?", type=Path, default=QUICKSTART)
+    run.add_argument("--out", type=Path, default=None, help="output folder")
+    run.add_argument("--jobs", type=int, default=None, help="worker processes")
+    return parser
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = _parser().parse_args(argv)
+    try:
+        study = load_study(args.study)
+        study = _with_jobs(args.study, study, args.jobs)
+        corridor = _corridor(args.study, study)
+        out_dir = _out_dir(args.study, study, args.out)
+        return _run(args.study, study, corridor, out_dir)
+    except StudyError as exc:
+        print(f"capacity: error: {exc}", file=sys.stderr)
+        return 2
+    except SafetyViolation as exc:
+        print(f"capacity: safety violation: {exc}", file=sys.stderr)
+        return 1
+
+
+def _with_jobs(path: Path, study: Study, jobs: int | None) -> Study:
+    if jobs is None:
+        return study
+    if jobs < 1:
+        raise StudyError(str(path), "--jobs", "must be >= 1")
+    simulation = study.simulation.model_copy(update={"jobs": jobs})
+    return study.model_copy(update={"simulation": simulation})
+
+
+def _corridor(path: Path, study: Study) -> CorridorSpec:
+    try:
+        return corridor_of(study)
+    except ValueError as exc:
+        raise StudyError(str(path), "network", str(exc)) from None
+
+
+def _out_dir(path: Path, study: Study, out: Path | None) -> Path:
+    folder = out or Path(study.outputs.dir or Path("out") / study.name)
+    if folder.exists() and not folder.is_dir():
+        raise StudyError(str(path), "outputs.dir", f"{folder} exists and is not a folder")
+    return folder
+
+
+def _run(path: Path, study: Study, corridor: CorridorSpec, out_dir: Path) -> int:
+    started = time.perf_counter()
+    network = build_network(corridor)
+    print(f"{study.name}: {len(study.schemes)} scheme(s) on {network.net_file.name}")
+    out_dir.parent.mkdir(parents=True, exist_ok=True)
+    partial = Path(tempfile.mkdtemp(prefix=f".{out_dir.name}.partial-", dir=out_dir.parent))
+    try:
+        results = run_study(study, partial / "runs")
+        summary = write_tables(partial, results, _metadata(path, study, corridor))
+        headway_chart(results, study.sweep.tolerance, partial / study.outputs.chart,
+                      f"{study.name}: minimum headway per signalling scheme")
+        if out_dir.exists():
+            shutil.rmtree(out_dir)
+        partial.rename(out_dir)
+    finally:
+        shutil.rmtree(partial, ignore_errors=True)
+    print(console_table(summary))
+    print(f"results in {out_dir}/ ({time.perf_counter() - started:.1f} s)")
+    return 0
+
+
+def _metadata(path: Path, study: Study, corridor: CorridorSpec) -> dict[str, object]:
+    return {
+        "study_file": str(path),
+        "study": study.model_dump(mode="json"),
+        "corridor": dataclasses.asdict(corridor),
+        "seed": study.simulation.seed,
+        "sumo_version": importlib.metadata.version("eclipse-sumo"),
+        "randomness": "none: trains and SUMO are deterministic (sigma=0, speedDev=0); "
+                      "the seed is passed to SUMO as --seed",
+    }
+
+
+if __name__ == "__main__":
+    sys.exit(main())

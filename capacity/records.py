@@ -1,0 +1,68 @@
+"""What a simulation run hands to the analysis: station passages and run times per train.
+
+Plain frozen dataclasses so the records cross process boundaries; ``to_frame`` turns them
+into tidy pandas tables (one row per event, SI units, times in s from simulation start).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import asdict, dataclass
+from pathlib import Path
+
+import pandas as pd
+
+
+@dataclass(frozen=True, slots=True)
+class Passage:
+    """One train at one station: arrival/departure for a stop, through time otherwise."""
+
+    train: str
+    direction: str
+    station: str
+    station_index: int
+    arrive_s: float = math.nan
+    depart_s: float = math.nan
+    through_s: float = math.nan
+
+
+@dataclass(frozen=True, slots=True)
+class RunTime:
+    """Scheduled departure from the first station to arrival at (or passing) the last."""
+
+    train: str
+    direction: str
+    scheduled_depart_s: float
+    end_s: float
+
+    @property
+    def run_time_s(self) -> float:
+        return self.end_s - self.scheduled_depart_s
+
+
+@dataclass(frozen=True, slots=True)
+class RunRecords:
+    run_id: str
+    scheme: str
+    headway_s: float
+    passages: tuple[Passage, ...]
+    run_times: tuple[RunTime, ...]
+    steps: int
+    wall_s: float
+    seed: int
+
+    def run_time_frame(self) -> pd.DataFrame:
+        rows = [asdict(r) | {"run_time_s": r.run_time_s} for r in self.run_times]
+        return pd.DataFrame(
+            rows, columns=["train", "direction", "scheduled_depart_s", "end_s", "run_time_s"]
+        )
+
+    def passage_frame(self) -> pd.DataFrame:
+        return pd.DataFrame(
+            [asdict(p) for p in self.passages], columns=[f for f in Passage.__dataclass_fields__]
+        )
+
+    def write_csv(self, folder: Path) -> None:
+        folder.mkdir(parents=True, exist_ok=True)
+        self.passage_frame().to_csv(folder / "passages.csv", index=False)
+        self.run_time_frame().to_csv(folder / "run_times.csv", index=False)

@@ -1,0 +1,63 @@
+"""Tables of a study's results: summary.csv, sweep.csv and the console table."""
+
+from __future__ import annotations
+
+import json
+from collections.abc import Sequence
+from pathlib import Path
+
+import pandas as pd
+
+from capacity.sweep import SchemeResult
+from capacity.units import m_to_ft
+
+SUMMARY_COLUMNS = ("scheme", "kind", "aspects", "separation_m", "separation_ft",
+                   "unimpeded_run_time_s", "min_headway_s", "tph", "tph_analytic", "status")
+
+
+def summary_frame(results: Sequence[SchemeResult]) -> pd.DataFrame:
+    """One row per scheme; ``separation_m`` is the block length or the SBD at MAS."""
+    rows = [{
+        "scheme": r.plan.label,
+        "kind": r.plan.kind,
+        "aspects": r.plan.aspects if r.plan.kind == "fixed-block" else None,
+        "separation_m": r.separation_m,
+        "separation_ft": float(m_to_ft(r.separation_m)),
+        "unimpeded_run_time_s": max(r.unimpeded_s.values()),
+        "min_headway_s": r.min_headway_s,
+        "tph": r.tph,
+        "tph_analytic": r.tph_analytic,
+        "status": r.status,
+    } for r in results]
+    return pd.DataFrame(rows, columns=list(SUMMARY_COLUMNS))
+
+
+def sweep_frame(results: Sequence[SchemeResult]) -> pd.DataFrame:
+    """Every simulated headway of every scheme (the points of the run-time chart)."""
+    rows = [{"scheme": r.plan.label, "headway_s": p.headway_s,
+             "max_run_time_s": p.max_run_time_s, "max_excess": p.max_excess,
+             "passed": p.passed} for r in results for p in r.probes]
+    return pd.DataFrame(rows, columns=["scheme", "headway_s", "max_run_time_s", "max_excess",
+                                       "passed"])
+
+
+def console_table(summary: pd.DataFrame) -> str:
+    header = (f"{'scheme':<28} {'block / SBD':>16} {'min headway':>12} {'TPH':>7} "
+              f"{'TPH Appendix C':>15}")
+    lines = [header, "-" * len(header)]
+    for row in summary.itertuples():
+        what = "block" if row.kind == "fixed-block" else "SBD"
+        lines.append(f"{row.scheme:<28} {what:>5} {row.separation_m:7.0f} m "
+                     f"{row.min_headway_s:10.0f} s {row.tph:7.2f} {row.tph_analytic:15.2f}"
+                     + ("" if row.status == "ok" else f"  ({row.status})"))
+    return "\n".join(lines)
+
+
+def write_tables(folder: Path, results: Sequence[SchemeResult], metadata: dict[str, object],
+                 ) -> pd.DataFrame:
+    summary = summary_frame(results)
+    summary.to_csv(folder / "summary.csv", index=False)
+    sweep_frame(results).to_csv(folder / "sweep.csv", index=False)
+    (folder / "metadata.json").write_text(json.dumps(metadata, indent=2, default=str) + "\n",
+                                          encoding="utf-8")
+    return summary

@@ -1,0 +1,168 @@
+"""Build (and cache) the SUMO network of a corridor with netconvert.
+
+The cache folder is keyed by a hash of the generated plain XML, the netconvert options and the
+SUMO version, so netconvert only runs when one of them changes. The default corridor is the
+dissertation's LRT example (Thurston, §4.2 line of 15 miles with a station each mile; §3.2 and
+Appendix C, 50 mph MAS).
+
+>>> default_corridor().n_stations
+16
+>>> len(cache_key(default_corridor())) == 16
+True
+"""
+
+from __future__ import annotations
+
+import hashlib
+import importlib.metadata
+import os
+import subprocess
+import tempfile
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Final
+
+import sumolib
+
+from networks.lrt import CorridorSpec, plain_xml_texts
+
+__all__ = [
+    "CACHE_ENV_VAR",
+    "NETCONVERT_OPTIONS",
+    "BuiltNetwork",
+    "build_network",
+    "cache_key",
+    "default_cache_dir",
+    "default_corridor",
+    "sumo_version",
+]
+
+CACHE_ENV_VAR: Final = "CAPACITY_CACHE_DIR"
+_FILE_MODE: Final = 0o644  # mkstemp creates 0600; cached files are meant to be shared
+
+#: Every option that could move a coordinate or a length is pinned (notes/sumo-rail.md):
+#: no offset normalisation, no geometry simplification, no junction joining or topology repair,
+#: internal lanes kept (they count in route distances), z kept, 6 decimals so 22.352 m/s and
+#: 1609.344 m survive (the default precision 2 writes 22.35).
+# fmt: off
+NETCONVERT_OPTIONS: Final = (
+    "--no-turnarounds", "true",
+    "--offset.disable-normalization", "true",
+    "--geometry.remove", "false",
+    "--junctions.join", "false",
+    "--no-internal-links", "false",
+    "--railway.topology.repair", "false",
+    "--railway.topology.all-bidi", "false",
+    "--tls.guess", "false",
+    "--flatten", "false",
+    "--precision", "6",
+    "--no-warnings", "false",
+)
+# fmt: on
+
+
+@dataclass(frozen=True, slots=True)
+class BuiltNetwork:
+    """A built corridor: SUMO net and additional (trainStop) files, routes per direction.
+
+    ``cache_hit`` says whether the net file was reused rather than built by this call.
+    """
+
+    net_file: Path
+    additional_file: Path
+    routes: dict[str, tuple[str, ...]] = field(compare=False)
+    spec: CorridorSpec
+    cache_hit: bool = field(default=False, compare=False)
+
+    def __post_init__(self) -> None:
+        if not self.routes or any(not edges for edges in self.routes.values()):
+            raise ValueError("every direction needs a non-empty route")
+
+
+def default_corridor() -> CorridorSpec:
+    """The LRT example: 15 miles of double track, 16 stations a mile apart, MAS 50 mph.
+
+    >>> spec = default_corridor()
+    >>> spec.line_length_m, spec.station_spacing_m, spec.mas_mps
+    (24140.16, 1609.344, 22.352)
+    """
+    return CorridorSpec()
+
+
+def default_cache_dir() -> Path:
+    """``$CAPACITY_CACHE_DIR`` if set, else ``networks/build/`` next to this module."""
+    env = os.environ.get(CACHE_ENV_VAR)
+    return Path(env) if env else Path(__file__).resolve().parent / "build"
+
+
+def sumo_version() -> str:
+    """Installed SUMO version (the eclipse-sumo wheel, else sumolib's own idea of it)."""
+    try:
+        return importlib.metadata.version("eclipse-sumo")
+    except importlib.metadata.PackageNotFoundError:
+        return str(sumolib.version.gitDescribe())
+
+
+def cache_key(spec: CorridorSpec) -> str:
+    """Hash of the plain XML texts, the netconvert options and the SUMO version."""
+    return _digest(plain_xml_texts(spec)[0])
+
+
+def _digest(texts: dict[str, str]) -> str:
+    digest = hashlib.sha256()
+    for part in (*(f"{k}\0{texts[k]}" for k in sorted(texts)), *NETCONVERT_OPTIONS, sumo_version()):
+        digest.update(part.encode("utf-8") + b"\0")
+    return digest.hexdigest()[:16]
+
+
+def _write_atomic(path: Path, text: str) -> None:
+    """Write ``text`` unless ``path`` already holds it; temp file then rename."""
+    if path.exists() and path.read_text(encoding="utf-8") == text:
+        return
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+    with os.fdopen(fd, "w", encoding="utf-8") as handle:
+        handle.write(text)
+    os.chmod(tmp, _FILE_MODE)
+    os.replace(tmp, path)
+
+
+def _run_netconvert(nod: Path, edg: Path, net: Path) -> None:
+    """Run netconvert into a temp file beside ``net`` and rename it; RuntimeError on failure."""
+    fd, tmp_name = tempfile.mkstemp(dir=net.parent, prefix=f".{net.stem}.", suffix=".net.xml")
+    os.close(fd)
+    tmp = Path(tmp_name)
+    command = [
+        sumolib.checkBinary("netconvert"),
+        "-n",
+        str(nod),
+        "-e",
+        str(edg),
+        "-o",
+        str(tmp),
+        *NETCONVERT_OPTIONS,
+    ]
+    try:
+        result = subprocess.run(command, capture_output=True, text=True, check=False)
+        if result.returncode != 0 or tmp.stat().st_size == 0:
+            raise RuntimeError(
+                f"netconvert failed (exit {result.returncode}) for {edg}:\n{result.stderr}"
+            )
+        os.chmod(tmp, _FILE_MODE)
+        os.replace(tmp, net)
+    finally:
+        tmp.unlink(missing_ok=True)
+
+
+def build_network(spec: CorridorSpec, cache_dir: Path | None = None) -> BuiltNetwork:
+    """Write the corridor's plain XML into its cache folder and netconvert it if not cached."""
+    texts, routes = plain_xml_texts(spec)
+    folder = (cache_dir or default_cache_dir()) / f"{spec.name}-{_digest(texts)}"
+    folder.mkdir(parents=True, exist_ok=True)
+    paths = {k: folder / f"{spec.name}.{k}.xml" for k in texts}
+    for key, path in paths.items():
+        _write_atomic(path, texts[key])
+    net = folder / f"{spec.name}.net.xml"
+    cache_hit = net.exists()
+    if not cache_hit:
+        _run_netconvert(paths["nod"], paths["edg"], net)
+    return BuiltNetwork(net, paths["add"], routes, spec, cache_hit)

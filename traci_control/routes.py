@@ -1,0 +1,79 @@
+"""SUMO route files: the train vType, one route per direction, optional timetabled trips.
+
+The vType uses SUMO's Krauss model with ``sigma=0`` and ``speedDev=0`` (deterministic):
+under the controller only its ``accel`` (traction) and ``decel`` caps act, because the
+safe-speed check is switched off (sumo_api.CONTROLLER_ONLY_SPEED_MODE).  The Rail model
+is not used since it ignores ``accel`` (../shared/notes/sumo-rail.md, "Vehicles").
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterable, Mapping, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from xml.sax.saxutils import quoteattr
+
+from capacity.stock import RollingStock
+
+TRAIN_TYPE_ID = "train"
+
+
+@dataclass(frozen=True, slots=True)
+class PlannedTrip:
+    """A trip SUMO runs on its own (plain-SUMO benchmark): departure and station stops."""
+
+    vehicle_id: str
+    route_id: str
+    depart_s: float
+    depart_pos_m: float
+    stops: tuple[str, ...]
+    dwell_s: float
+
+
+def vtype_xml(stock: RollingStock, max_speed_mps: float) -> str:
+    attrs = {
+        "id": TRAIN_TYPE_ID,
+        "vClass": "rail",
+        "length": f"{stock.length_m:.3f}",
+        "accel": f"{stock.max_accel_mps2:.4f}",
+        "decel": f"{stock.emergency_decel_mps2:.4f}",
+        "emergencyDecel": f"{stock.emergency_decel_mps2 + 0.3:.4f}",
+        "sigma": "0",
+        "speedFactor": "1",
+        "speedDev": "0",
+        "minGap": "0",
+        "maxSpeed": f"{max_speed_mps:.3f}",
+        "carFollowModel": "Krauss",
+    }
+    return "    <vType " + " ".join(f"{k}={quoteattr(v)}" for k, v in attrs.items()) + "/>\n"
+
+
+def trip_xml(trip: PlannedTrip) -> str:
+    stops = "".join(
+        f'        <stop trainStop={quoteattr(s)} duration="{trip.dwell_s:.1f}"/>\n'
+        for s in trip.stops
+    )
+    return (
+        f'    <vehicle id={quoteattr(trip.vehicle_id)} type="{TRAIN_TYPE_ID}" '
+        f'route={quoteattr(trip.route_id)} depart="{trip.depart_s:.2f}" '
+        f'departPos="{trip.depart_pos_m:.3f}" departSpeed="0">\n{stops}    </vehicle>\n'
+    )
+
+
+def write_route_file(
+    path: Path,
+    stock: RollingStock,
+    max_speed_mps: float,
+    routes: Mapping[str, Sequence[str]],
+    trips: Iterable[PlannedTrip] = (),
+) -> Path:
+    """Write vType, routes (id = direction) and trips sorted by departure (notes: unsorted
+    route files drop flows)."""
+    body = [vtype_xml(stock, max_speed_mps)]
+    body += [
+        f"    <route id={quoteattr(rid)} edges={quoteattr(' '.join(edges))}/>\n"
+        for rid, edges in routes.items()
+    ]
+    body += [trip_xml(t) for t in sorted(trips, key=lambda t: (t.depart_s, t.vehicle_id))]
+    path.write_text("<routes>\n" + "".join(body) + "</routes>\n", encoding="utf-8")
+    return path

@@ -1,0 +1,105 @@
+"""Signalling schemes: map the trains on one track to each train's movement authority (MA).
+
+A scheme sees one direction's trains as arrays sorted from the front-most train backwards
+(route positions in m) and returns, per train, the route position its front may not pass.
+``math.inf`` means no limit within the simulated line (the train runs off the exit track).
+
+Fixed block (cab-signal aspect model, documented in README "Signalling schemes"):
+  * signals stand at the block boundaries ``b_0 < b_1 < ...``; block k is ``[b_k, b_k+1)``;
+  * a block is occupied from the moment a train's front passes ``b_k`` until its tail
+    passes ``b_k+1``;
+  * with N aspects a train whose front is in block i knows the state of at most N-1
+    blocks beyond its own (its aspect horizon): if the first occupied block beyond block i
+    is block k, its MA is ``b_min(k, i+N)``, the entrance of the first occupied block or
+    the end of the horizon, whichever comes first.  Blocks beyond the last signal are
+    never occupied (the exit track).
+Moving block, worst-case SBD: the MA is the tail of the train ahead minus a margin; the
+follower's on-board model (capacity.onboard.SbdSupervisionModel) keeps the IEEE 1698
+worst-case SBD inside it.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import Protocol
+
+import numpy as np
+from numpy.typing import NDArray
+
+FloatArray = NDArray[np.float64]
+
+
+class SignallingScheme(Protocol):
+    def authorities_m(self, fronts_m: FloatArray, tails_m: FloatArray) -> FloatArray:
+        """MA per train; trains sorted by front position, front-most first."""
+        ...
+
+
+@dataclass(frozen=True, slots=True)
+class MovingBlock:
+    margin_m: float = 0.0
+
+    def __post_init__(self) -> None:
+        if self.margin_m < 0:
+            raise ValueError(f"margin_m must be >= 0, got {self.margin_m}")
+
+    def authorities_m(self, fronts_m: FloatArray, tails_m: FloatArray) -> FloatArray:
+        ma = np.empty_like(fronts_m)
+        if len(ma):
+            ma[0] = math.inf
+            ma[1:] = tails_m[:-1] - self.margin_m
+        return ma
+
+
+@dataclass(frozen=True, slots=True)
+class FixedBlock:
+    boundaries_m: tuple[float, ...]
+    aspects: int = 3
+    _edges: FloatArray = field(init=False, repr=False, compare=False)
+
+    def __post_init__(self) -> None:
+        if self.aspects not in (2, 3, 4):
+            raise ValueError(f"aspects must be 2, 3 or 4, got {self.aspects}")
+        b = np.asarray(self.boundaries_m, dtype=float)
+        if len(b) < 2 or np.any(np.diff(b) <= 0):
+            raise ValueError("boundaries_m needs >= 2 strictly increasing positions")
+        # -inf: the track before the first signal; +inf past the horizon beyond the last one.
+        edges = np.concatenate(([-math.inf], b, np.full(self.aspects, math.inf)))
+        object.__setattr__(self, "_edges", edges)
+
+    @property
+    def n_blocks(self) -> int:
+        return len(self.boundaries_m) - 1
+
+    def block_index(self, positions_m: FloatArray) -> NDArray[np.int64]:
+        """Index into ``_edges`` of the block holding each position (0 = before b_0)."""
+        return np.searchsorted(self._edges, positions_m, side="right").astype(np.int64) - 1
+
+    def occupied(self, fronts_m: FloatArray, tails_m: FloatArray) -> NDArray[np.bool_]:
+        """Occupancy of every block of ``_edges`` (block j spans edges j..j+1)."""
+        occ = np.zeros(len(self._edges) - 1, dtype=bool)
+        first, last = self.block_index(tails_m), self.block_index(fronts_m)
+        for lo, hi in zip(first, last, strict=True):
+            occ[lo : hi + 1] = True
+        occ[0] = False  # the approach before the first signal is not a block
+        occ[self.n_blocks + 1 :] = False  # the exit track beyond the last signal
+        return occ
+
+    def authorities_m(self, fronts_m: FloatArray, tails_m: FloatArray) -> FloatArray:
+        occ = self.occupied(fronts_m, tails_m)
+        # the sentinel past the last block stands for "nothing occupied ahead"
+        occupied_idx = np.append(np.flatnonzero(occ), len(self._edges))
+        own = self.block_index(fronts_m)
+        first_occ = occupied_idx[np.searchsorted(occupied_idx, own, side="right")]
+        limit = np.minimum(first_occ, own + self.aspects)
+        limit = np.minimum(limit, len(self._edges) - 1)
+        return self._edges[limit]
+
+
+def regular_boundaries_m(start_m: float, end_m: float, block_length_m: float) -> tuple[float, ...]:
+    """Signals every ``block_length_m`` from ``start_m``; the last block ends at/after ``end_m``."""
+    if not block_length_m > 0:
+        raise ValueError(f"block_length_m must be > 0, got {block_length_m}")
+    n = math.ceil((end_m - start_m) / block_length_m)
+    return tuple(start_m + k * block_length_m for k in range(n + 1))

@@ -1,0 +1,185 @@
+"""Simulation lifecycle: network -> SUMO -> timetable insertion -> control loop -> records.
+
+``run(spec)`` is self-contained so that it can run in a worker process (libsumo is one
+simulation per process, ../shared/notes/sumo-rail.md).
+"""
+
+from __future__ import annotations
+
+import tempfile
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+from capacity.errors import SafetyViolation
+from capacity.onboard import AuthorityModel, SbdSupervisionModel, ServiceBrakingModel
+from capacity.records import RunRecords
+from capacity.runspec import RunSpec, SchemePlan
+from capacity.track import TrackDatabase
+from networks.build import BuiltNetwork, build_network
+from networks.trackdb import track_database
+from traci_control import sumo_api
+from traci_control.controller import Controller, ControlRules, passages_of, run_time_of
+from traci_control.routes import write_route_file
+from traci_control.schemes import FixedBlock, MovingBlock, SignallingScheme, regular_boundaries_m
+
+STARTER_SIGNAL_OFFSET_M = 1.0  # first signal just beyond the first station's stopping point
+SLOWEST_RUN_FACTOR = 4.0  # a run longer than this times the free run time is a deadlock
+
+
+@dataclass(frozen=True, slots=True)
+class Departure:
+    vehicle_id: str
+    direction: str
+    time_s: float
+
+
+def timetable(spec: RunSpec) -> list[Departure]:
+    t = spec.timetable
+    return sorted(
+        (
+            Departure(f"{d}_{k:03d}", d, k * t.headway_s)
+            for k in range(t.trains_per_direction)
+            for d in t.directions
+        ),
+        key=lambda dep: (dep.time_s, dep.vehicle_id),
+    )
+
+
+def make_scheme(plan: SchemePlan, track: TrackDatabase) -> SignallingScheme:
+    if plan.kind == "moving-block-worst-case":
+        return MovingBlock(plan.margin_m)
+    start_m = track.stations[0].stop_pos_m + STARTER_SIGNAL_OFFSET_M
+    if plan.signal_positions_m is not None:
+        boundaries = tuple(start_m + p for p in plan.signal_positions_m)
+    else:
+        assert plan.block_length_m is not None
+        boundaries = regular_boundaries_m(start_m, track.length_m, plan.block_length_m)
+    return FixedBlock(boundaries, plan.aspects)
+
+
+def make_authority(spec: RunSpec) -> AuthorityModel:
+    if spec.scheme.kind == "moving-block-worst-case":
+        return SbdSupervisionModel.from_parameters(
+            spec.sbd, spec.corridor.mas_mps * 1.5, spec.step_length_s
+        )
+    return ServiceBrakingModel(spec.stock.service_decel_mps2, spec.step_length_s)
+
+
+def run(spec: RunSpec, network: BuiltNetwork | None = None) -> RunRecords:
+    """Simulate one timetable under one scheme; raise SafetyViolation on any violation."""
+    net = network or build_network(spec.corridor)
+    directions = spec.timetable.directions
+    tracks = {d: track_database(net, d) for d in directions}
+    with tempfile.TemporaryDirectory(prefix="capacity-run-") as tmp:
+        route_file = write_route_file(
+            Path(tmp) / "trains.rou.xml",
+            spec.stock,
+            spec.corridor.mas_mps * 1.5,
+            {d: net.routes[d] for d in directions},
+        )
+        sumo_api.start(
+            sumo_api.sumo_command(
+                net.net_file,
+                net.additional_file,
+                route_file,
+                step_length_s=spec.step_length_s,
+                seed=spec.seed,
+                sumo_signals=False,
+            )
+        )
+        try:
+            return _simulate(spec, tracks)
+        finally:
+            sumo_api.close()
+
+
+def _controller(spec: RunSpec, tracks: dict[str, TrackDatabase]) -> Controller:
+    rules = ControlRules(
+        length_m=spec.stock.length_m,
+        service_decel_mps2=spec.stock.service_decel_mps2,
+        dt_s=spec.step_length_s,
+        dwell_s=spec.timetable.dwell_s,
+        stopping=spec.timetable.stop_at_stations,
+        speed_tolerance_mps=spec.speed_tolerance_mps,
+    )
+    schemes = {d: make_scheme(spec.scheme, t) for d, t in tracks.items()}
+    return Controller(tracks, schemes, make_authority(spec), rules)
+
+
+def _simulate(spec: RunSpec, tracks: dict[str, TrackDatabase]) -> RunRecords:
+    wall0 = time.perf_counter()
+    controller = _controller(spec, tracks)
+    pending = timetable(spec)
+    waiting: dict[str, Departure] = {}
+    deadline_s = pending[-1].time_s + SLOWEST_RUN_FACTOR * _free_run_s(spec, tracks)
+    time_s, steps = sumo_api.time_s(), 0
+    while pending or waiting or controller.active:
+        while pending and pending[0].time_s <= time_s + 1e-9:
+            dep = pending.pop(0)
+            sumo_api.add_train(
+                dep.vehicle_id, dep.direction, "train", tracks[dep.direction].stations[0].stop_pos_m
+            )
+            waiting[dep.vehicle_id] = dep
+        time_s = sumo_api.step()
+        steps += 1
+        _admit(controller, waiting, tracks)
+        for vid in sumo_api.arrived_ids():
+            controller.retire(vid)
+        _check_collisions(time_s)
+        controller.step(time_s)
+        if time_s > deadline_s:
+            raise SafetyViolation(
+                f"{spec.run_id}: trains still running at t={time_s:.0f} s "
+                f"(deadlock or stalled train)"
+            )
+    return _records(spec, controller, tracks, steps, time.perf_counter() - wall0)
+
+
+def _admit(
+    controller: Controller, waiting: dict[str, Departure], tracks: dict[str, TrackDatabase]
+) -> None:
+    for vid in sumo_api.departed_ids():
+        dep = waiting.pop(vid)
+        sumo_api.take_control(vid)
+        controller.admit(
+            vid, dep.direction, dep.time_s, tracks[dep.direction].stations[0].stop_pos_m
+        )
+
+
+def _check_collisions(time_s: float) -> None:
+    colliding = sumo_api.colliding_ids()
+    if colliding:
+        raise SafetyViolation(
+            f"t={time_s:.1f} s: SUMO reports a collision of {', '.join(colliding)}"
+        )
+
+
+def _free_run_s(spec: RunSpec, tracks: dict[str, TrackDatabase]) -> float:
+    length_m = max(t.length_m for t in tracks.values())
+    n_stops = len(next(iter(tracks.values())).stations)
+    return length_m / spec.corridor.mas_mps + n_stops * (spec.timetable.dwell_s + 60.0)
+
+
+def _records(
+    spec: RunSpec,
+    controller: Controller,
+    tracks: dict[str, TrackDatabase],
+    steps: int,
+    wall_s: float,
+) -> RunRecords:
+    trains = sorted(controller.finished, key=lambda t: t.vehicle_id)
+    passages = [p for t in trains for p in passages_of(t, tracks[t.direction])]
+    run_times = [
+        r for t in trains if (r := run_time_of(t, len(tracks[t.direction].stations))) is not None
+    ]
+    return RunRecords(
+        run_id=spec.run_id,
+        scheme=spec.scheme.label,
+        headway_s=spec.timetable.headway_s,
+        passages=tuple(passages),
+        run_times=tuple(run_times),
+        steps=steps,
+        wall_s=wall_s,
+        seed=spec.seed,
+    )

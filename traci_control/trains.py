@@ -1,0 +1,94 @@
+"""Per-train operating state: a pure state machine advanced once per simulation step.
+
+A train is inserted standing at its first station at its scheduled departure time, runs
+to each station, stops there (service-braking to the platform end) and dwells, or passes
+through when the timetable has no stops, and finally runs off the exit track.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, replace
+from enum import Enum
+
+STANDSTILL_MPS = 0.01  # below this a train counts as stopped
+STOP_TOLERANCE_M = 0.5  # a stop counts as made within this distance of the stopping point
+
+
+class Phase(Enum):
+    DWELLING = "standing at a station"
+    RUNNING = "running to the next station"
+    CLEARING = "past the last station, running off the exit track"
+
+
+class EventKind(Enum):
+    ARRIVE = "arrive"
+    DEPART = "depart"
+    THROUGH = "through"
+
+
+@dataclass(frozen=True, slots=True)
+class Event:
+    kind: EventKind
+    station_index: int
+    time_s: float
+
+
+@dataclass(frozen=True, slots=True)
+class TrainState:
+    """``station_index``: where the train stands (DWELLING) or the next station (RUNNING)."""
+
+    phase: Phase
+    station_index: int
+    dwell_until_s: float
+    moving: bool = False
+
+
+def initial_state(scheduled_depart_s: float) -> TrainState:
+    """Standing at the first station, free to leave at the scheduled departure."""
+    return TrainState(Phase.DWELLING, 0, scheduled_depart_s)
+
+
+def advance(
+    state: TrainState,
+    front_m: float,
+    speed_mps: float,
+    time_s: float,
+    dt_s: float,
+    stops_m: tuple[float, ...],
+    stopping: bool,
+    dwell_s: float,
+) -> tuple[TrainState, tuple[Event, ...]]:
+    """One step of the state machine from the observed front position and speed."""
+    if state.phase is Phase.DWELLING:
+        if time_s + 1e-9 < state.dwell_until_s:
+            return state, ()
+        return _leave(state, len(stops_m)), ()
+    events: tuple[Event, ...] = ()
+    if not state.moving and speed_mps > STANDSTILL_MPS:
+        state = replace(state, moving=True)
+        events = (Event(EventKind.DEPART, state.station_index - 1, time_s - dt_s),)
+    if state.phase is Phase.CLEARING:
+        return state, events
+    target_m = stops_m[state.station_index]
+    if stopping:
+        if target_m - front_m < STOP_TOLERANCE_M and speed_mps < STANDSTILL_MPS:
+            arrival = Event(EventKind.ARRIVE, state.station_index, time_s)
+            dwelling = TrainState(Phase.DWELLING, state.station_index, time_s + dwell_s)
+            return dwelling, (*events, arrival)
+    elif front_m >= target_m:
+        through = Event(EventKind.THROUGH, state.station_index, time_s)
+        return _leave(replace(state, moving=True), len(stops_m)), (*events, through)
+    return state, events
+
+
+def _leave(state: TrainState, n_stations: int) -> TrainState:
+    nxt = state.station_index + 1
+    phase = Phase.RUNNING if nxt < n_stations else Phase.CLEARING
+    return TrainState(phase, nxt, state.dwell_until_s, moving=state.moving)
+
+
+def stop_target_m(state: TrainState, stops_m: tuple[float, ...], stopping: bool) -> float | None:
+    """Where the train must be standing next (None: no station stop ahead)."""
+    if state.phase is Phase.RUNNING and stopping:
+        return stops_m[state.station_index]
+    return None
