@@ -13,9 +13,10 @@ from pathlib import Path
 import matplotlib
 
 matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
+import matplotlib.pyplot as plt
+from matplotlib.axes import Axes
 
-from capacity.sweep import SchemeResult  # noqa: E402
+from capacity.sweep import SchemeResult
 
 COLOURS = ("#1f4e79", "#c55a11", "#548235", "#7030a0", "#bf9000")
 
@@ -31,7 +32,7 @@ def headway_chart(results: Sequence[SchemeResult], tolerance: float, path: Path,
     return path
 
 
-def _tph_bars(ax: plt.Axes, results: Sequence[SchemeResult]) -> None:
+def _tph_bars(ax: Axes, results: Sequence[SchemeResult]) -> None:
     labels = [r.plan.label for r in results]
     x = range(len(results))
     bars = ax.bar(x, [r.tph for r in results], color=COLOURS[: len(results)], width=0.6,
@@ -50,8 +51,8 @@ def _tph_bars(ax: plt.Axes, results: Sequence[SchemeResult]) -> None:
     ax.grid(axis="y", alpha=0.3)
 
 
-def _run_time_curves(ax: plt.Axes, results: Sequence[SchemeResult], tolerance: float) -> None:
-    for colour, r in zip(COLOURS, results, strict=False):
+def _run_time_curves(ax: Axes, results: Sequence[SchemeResult], tolerance: float) -> None:
+    for k, (colour, r) in enumerate(zip(COLOURS, results, strict=False)):
         headways = [p.headway_s for p in r.probes]
         ax.plot(headways, [p.max_run_time_s / 60.0 for p in r.probes], "o-", color=colour,
                 ms=4, label=r.plan.label)
@@ -59,7 +60,8 @@ def _run_time_curves(ax: plt.Axes, results: Sequence[SchemeResult], tolerance: f
         ax.axhline(limit_min, color=colour, ls=":", lw=1)
         ax.axvline(r.min_headway_s, color=colour, ls="--", lw=1)
         ax.annotate(f"knee {r.min_headway_s:.0f} s", (r.min_headway_s, limit_min),
-                    xytext=(4, 8), textcoords="offset points", color=colour, fontsize=9)
+                    xytext=(4, 8 + 14 * k), textcoords="offset points", color=colour,
+                    fontsize=9)
     ax.set_xlabel("scheduled headway (s)")
     ax.set_ylabel("longest train run time (min)")
     ax.set_title(f"Run time vs headway (dotted: unimpeded + {tolerance:.0%})")

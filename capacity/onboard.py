@@ -102,8 +102,8 @@ class SbdSupervisionModel:
 class SpeedProfile(Protocol):
     """The part of the track database the speed-limit supervision needs."""
 
-    speed_starts_m: tuple[float, ...]
-    speed_limits_mps: tuple[float, ...]
+    @property
+    def speed_limits_mps(self) -> tuple[float, ...]: ...
 
     def speed_limit_mps(self, pos_m: float) -> float: ...
 

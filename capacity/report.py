@@ -29,7 +29,8 @@ def summary_frame(results: Sequence[SchemeResult]) -> pd.DataFrame:
         "tph_analytic": r.tph_analytic,
         "status": r.status,
     } for r in results]
-    return pd.DataFrame(rows, columns=list(SUMMARY_COLUMNS))
+    frame = pd.DataFrame(rows, columns=list(SUMMARY_COLUMNS))
+    return frame.astype({"aspects": "Int64"})
 
 
 def sweep_frame(results: Sequence[SchemeResult]) -> pd.DataFrame:

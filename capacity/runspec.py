@@ -3,7 +3,8 @@
 ``SchemePlan`` fixes everything a signalling scheme needs before any run starts, so the
 summary can state the block length or SBD it used.  Default fixed-block length: the
 worst-case IEEE 1698 SBD at the MAS (001_0580496f3dee73eb.txt §3.2, eq 6: 3530 ft at
-50 mph), whatever the number of aspects.
+50 mph) divided over the blocks an aspect sequence warns across: one block for 2 and 3
+aspects, two blocks for 4 aspects (length SBD / max(N - 2, 1)).
 """
 
 from __future__ import annotations
@@ -80,7 +81,7 @@ def scheme_plan(
         return SchemePlan(config.type, label, margin_m=config.margin_m)
     block_m = config.block_length_m
     if block_m is None and config.signal_positions_m is None:
-        block_m = float(sbd_distance_m(mas_mps, sbd))
+        block_m = float(sbd_distance_m(mas_mps, sbd)) / max(config.aspects - 2, 1)
     return SchemePlan(
         config.type,
         label,

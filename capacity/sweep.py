@@ -41,7 +41,7 @@ class SchemeResult:
 
 
 def _simulate(spec: RunSpec) -> RunRecords:
-    from traci_control.simulation import run  # noqa: PLC0415 - the worker's only libsumo door
+    from traci_control.simulation import run  # the worker imports libsumo, not the parent
 
     return run(spec)
 
@@ -120,7 +120,7 @@ def _search(study: Study, plans: list[SchemePlan], unimpeded: dict[str, dict[str
         for future in done:
             label, h = running.pop(future)
             records = future.result()
-            records.write_csv(runs_dir / label / f"h{h:07.1f}")
+            records.write_csv(runs_dir / label / f"headway-{h:g}s")
             probe = judge(h, records.run_time_frame(), unimpeded[label], sweep.tolerance)
             searches[label].record(probe)
             verdict = "ok" if probe.passed else "late"

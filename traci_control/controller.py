@@ -44,6 +44,8 @@ class ControlledTrain:
     scheduled_depart_s: float
     depart_pos_m: float
     state: TrainState
+    front_m: float = math.nan
+    speed_mps: float = 0.0
     ma_m: float = math.inf
     permitted_mps: float = math.inf
     events: list[Event] = field(default_factory=list)
@@ -93,6 +95,10 @@ class Controller:
     @property
     def active(self) -> int:
         return len(self._trains)
+
+    def train(self, vehicle_id: str) -> ControlledTrain:
+        """The live record of a train in the network (KeyError once it has left)."""
+        return self._trains[vehicle_id]
 
     def step(self, time_s: float) -> None:
         observed = sumo_api.observe()
@@ -145,6 +151,7 @@ class Controller:
         time_s: float,
     ) -> None:
         rules, stops = self._rules, self._stops[train.direction]
+        train.front_m, train.speed_mps = front_m, speed_mps
         train.state, events = advance(
             train.state,
             front_m,

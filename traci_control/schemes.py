@@ -94,7 +94,8 @@ class FixedBlock:
         first_occ = occupied_idx[np.searchsorted(occupied_idx, own, side="right")]
         limit = np.minimum(first_occ, own + self.aspects)
         limit = np.minimum(limit, len(self._edges) - 1)
-        return self._edges[limit]
+        authorities: FloatArray = self._edges[limit]
+        return authorities
 
 
 def regular_boundaries_m(start_m: float, end_m: float, block_length_m: float) -> tuple[float, ...]:

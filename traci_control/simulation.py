@@ -8,6 +8,8 @@ from __future__ import annotations
 
 import tempfile
 import time
+from collections.abc import Iterator, Mapping
+from contextlib import contextmanager
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -20,7 +22,7 @@ from networks.build import BuiltNetwork, build_network
 from networks.trackdb import track_database
 from traci_control import sumo_api
 from traci_control.controller import Controller, ControlRules, passages_of, run_time_of
-from traci_control.routes import write_route_file
+from traci_control.routes import TRAIN_TYPE_ID, write_route_file
 from traci_control.schemes import FixedBlock, MovingBlock, SignallingScheme, regular_boundaries_m
 
 STARTER_SIGNAL_OFFSET_M = 1.0  # first signal just beyond the first station's stopping point
@@ -66,8 +68,12 @@ def make_authority(spec: RunSpec) -> AuthorityModel:
     return ServiceBrakingModel(spec.stock.service_decel_mps2, spec.step_length_s)
 
 
-def run(spec: RunSpec, network: BuiltNetwork | None = None) -> RunRecords:
-    """Simulate one timetable under one scheme; raise SafetyViolation on any violation."""
+@contextmanager
+def sumo_session(
+    spec: RunSpec,
+    network: BuiltNetwork | None = None,
+) -> Iterator[dict[str, TrackDatabase]]:
+    """Start SUMO on the run's network with the train type and routes; close it after."""
     net = network or build_network(spec.corridor)
     directions = spec.timetable.directions
     tracks = {d: track_database(net, d) for d in directions}
@@ -89,12 +95,79 @@ def run(spec: RunSpec, network: BuiltNetwork | None = None) -> RunRecords:
             )
         )
         try:
-            return _simulate(spec, tracks)
+            yield tracks
         finally:
             sumo_api.close()
 
 
-def _controller(spec: RunSpec, tracks: dict[str, TrackDatabase]) -> Controller:
+def run(spec: RunSpec, network: BuiltNetwork | None = None) -> RunRecords:
+    """Simulate one timetable under one scheme; raise SafetyViolation on any violation."""
+    with sumo_session(spec, network) as tracks:
+        wall0 = time.perf_counter()
+        sim = Simulation(spec, tracks)
+        deadline_s = sim.last_departure_s + SLOWEST_RUN_FACTOR * _free_run_s(spec, tracks)
+        while not sim.done:
+            time_s = sim.step()
+            if time_s > deadline_s:
+                raise SafetyViolation(
+                    f"{spec.run_id}: trains still running at t={time_s:.0f} s "
+                    f"(deadlock or stalled train)"
+                )
+        return _records(spec, sim.controller, tracks, sim.steps, time.perf_counter() - wall0)
+
+
+class Simulation:
+    """The step loop of a started SUMO session: insert due trains, step, control."""
+
+    def __init__(
+        self,
+        spec: RunSpec,
+        tracks: Mapping[str, TrackDatabase],
+        schemes: Mapping[str, SignallingScheme] | None = None,
+    ) -> None:
+        self._tracks = tracks
+        self._pending = timetable(spec)
+        self._waiting: dict[str, Departure] = {}
+        self.last_departure_s = self._pending[-1].time_s
+        self.controller = _controller(spec, tracks, schemes)
+        self.steps = 0
+
+    @property
+    def done(self) -> bool:
+        return not (self._pending or self._waiting or self.controller.active)
+
+    def step(self) -> float:
+        """One simulation step; returns the new time in s."""
+        now_s = sumo_api.time_s()
+        while self._pending and self._pending[0].time_s <= now_s + 1e-9:
+            dep = self._pending.pop(0)
+            sumo_api.add_train(
+                dep.vehicle_id,
+                dep.direction,
+                TRAIN_TYPE_ID,
+                self._tracks[dep.direction].stations[0].stop_pos_m,
+            )
+            self._waiting[dep.vehicle_id] = dep
+        time_s = sumo_api.step()
+        self.steps += 1
+        for vid in sumo_api.departed_ids():
+            dep = self._waiting.pop(vid)
+            sumo_api.take_control(vid)
+            self.controller.admit(
+                vid, dep.direction, dep.time_s, self._tracks[dep.direction].stations[0].stop_pos_m
+            )
+        for vid in sumo_api.arrived_ids():
+            self.controller.retire(vid)
+        _check_collisions(time_s)
+        self.controller.step(time_s)
+        return time_s
+
+
+def _controller(
+    spec: RunSpec,
+    tracks: Mapping[str, TrackDatabase],
+    schemes: Mapping[str, SignallingScheme] | None = None,
+) -> Controller:
     rules = ControlRules(
         length_m=spec.stock.length_m,
         service_decel_mps2=spec.stock.service_decel_mps2,
@@ -103,48 +176,9 @@ def _controller(spec: RunSpec, tracks: dict[str, TrackDatabase]) -> Controller:
         stopping=spec.timetable.stop_at_stations,
         speed_tolerance_mps=spec.speed_tolerance_mps,
     )
-    schemes = {d: make_scheme(spec.scheme, t) for d, t in tracks.items()}
+    if schemes is None:
+        schemes = {d: make_scheme(spec.scheme, t) for d, t in tracks.items()}
     return Controller(tracks, schemes, make_authority(spec), rules)
-
-
-def _simulate(spec: RunSpec, tracks: dict[str, TrackDatabase]) -> RunRecords:
-    wall0 = time.perf_counter()
-    controller = _controller(spec, tracks)
-    pending = timetable(spec)
-    waiting: dict[str, Departure] = {}
-    deadline_s = pending[-1].time_s + SLOWEST_RUN_FACTOR * _free_run_s(spec, tracks)
-    time_s, steps = sumo_api.time_s(), 0
-    while pending or waiting or controller.active:
-        while pending and pending[0].time_s <= time_s + 1e-9:
-            dep = pending.pop(0)
-            sumo_api.add_train(
-                dep.vehicle_id, dep.direction, "train", tracks[dep.direction].stations[0].stop_pos_m
-            )
-            waiting[dep.vehicle_id] = dep
-        time_s = sumo_api.step()
-        steps += 1
-        _admit(controller, waiting, tracks)
-        for vid in sumo_api.arrived_ids():
-            controller.retire(vid)
-        _check_collisions(time_s)
-        controller.step(time_s)
-        if time_s > deadline_s:
-            raise SafetyViolation(
-                f"{spec.run_id}: trains still running at t={time_s:.0f} s "
-                f"(deadlock or stalled train)"
-            )
-    return _records(spec, controller, tracks, steps, time.perf_counter() - wall0)
-
-
-def _admit(
-    controller: Controller, waiting: dict[str, Departure], tracks: dict[str, TrackDatabase]
-) -> None:
-    for vid in sumo_api.departed_ids():
-        dep = waiting.pop(vid)
-        sumo_api.take_control(vid)
-        controller.admit(
-            vid, dep.direction, dep.time_s, tracks[dep.direction].stations[0].stop_pos_m
-        )
 
 
 def _check_collisions(time_s: float) -> None:
@@ -155,7 +189,7 @@ def _check_collisions(time_s: float) -> None:
         )
 
 
-def _free_run_s(spec: RunSpec, tracks: dict[str, TrackDatabase]) -> float:
+def _free_run_s(spec: RunSpec, tracks: Mapping[str, TrackDatabase]) -> float:
     length_m = max(t.length_m for t in tracks.values())
     n_stops = len(next(iter(tracks.values())).stations)
     return length_m / spec.corridor.mas_mps + n_stops * (spec.timetable.dwell_s + 60.0)

@@ -1,0 +1,147 @@
+"""Integration tests: the controller drives real libsumo trains on small generated lines."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, replace
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from capacity.cli import main
+from capacity.ieee1698 import sbd_distance_m
+from capacity.runspec import RunSpec, run_spec, sbd_of
+from capacity.study import Study
+from capacity.sweep import plans_of, run_study
+from traci_control.schemes import FloatArray
+from traci_control.simulation import Simulation, run, sumo_session
+
+pytestmark = pytest.mark.integration
+
+
+def make_study(*, spacing_m: float = 3000.0, n_stations: int = 2, stopping: bool = False,
+               trains: int = 1, directions: tuple[str, ...] = ("up",),
+               **extra: Any) -> Study:
+    """A short line: ``n_stations`` stations ``spacing_m`` apart, LRV trains, both schemes."""
+    raw: dict[str, Any] = {
+        "network": {"n_stations": n_stations, "station_spacing_m": spacing_m,
+                    "exit_track_m": 1500.0},
+        "timetable": {"trains_per_direction": trains, "dwell_s": 20.0,
+                      "directions": list(directions), "stop_at_stations": stopping},
+        "schemes": [{"type": "fixed-block"}, {"type": "moving-block-worst-case"}],
+    }
+    raw.update(extra)
+    return Study.model_validate(raw)
+
+
+def spec_for(study: Study, kind: str, headway_s: float, trains: int | None = None) -> RunSpec:
+    plan = next(p for p in plans_of(study) if p.kind == kind)
+    return run_spec(study, plan, headway_s, trains)
+
+
+@dataclass(frozen=True)
+class FixedAuthority:
+    """A signalling scheme that grants every train the same fixed end of authority."""
+
+    ma_m: float
+
+    def authorities_m(self, fronts_m: FloatArray, tails_m: FloatArray) -> FloatArray:
+        return np.full_like(fronts_m, self.ma_m)
+
+
+def drive_to_fixed_ma(spec: RunSpec, ma_offset_m: float, steps: int) -> tuple[list[float], float]:
+    """Front positions of one train driven towards a fixed MA; returns (fronts, MA)."""
+    with sumo_session(spec) as tracks:
+        ma_m = tracks["up"].stations[0].stop_pos_m + ma_offset_m
+        sim = Simulation(spec, tracks, {"up": FixedAuthority(ma_m)})
+        fronts = []
+        for _ in range(steps):
+            sim.step()
+            fronts.append(sim.controller.train("up_000").front_m)
+        return fronts, ma_m
+
+
+def test_single_train_stops_within_1_m_of_a_fixed_ma() -> None:
+    """Service braking to a fixed MA ends standing less than 1 m before it, never past it."""
+    spec = spec_for(make_study(), "fixed-block", 600.0, trains=1)
+    fronts, ma_m = drive_to_fixed_ma(spec, 1500.0, 300)
+    assert max(fronts) <= ma_m
+    assert 0.0 <= ma_m - fronts[-1] < 1.0
+    assert fronts[-1] == pytest.approx(fronts[-30], abs=1e-6)  # standing for 30 s
+
+
+def test_sbd_supervised_train_keeps_the_sbd_at_standstill() -> None:
+    """Under worst-case SBD supervision the train stops short of the MA by about SBD(0)."""
+    spec = spec_for(make_study(), "moving-block-worst-case", 600.0, trains=1)
+    fronts, ma_m = drive_to_fixed_ma(spec, 1500.0, 300)
+    stepped = replace(spec.sbd, reaction_time_s=spec.sbd.reaction_time_s + spec.step_length_s)
+    gap_m = ma_m - fronts[-1]
+    assert max(fronts) <= ma_m
+    assert float(sbd_distance_m(0.0, spec.sbd)) <= gap_m
+    assert gap_m <= float(sbd_distance_m(0.5, stepped))
+
+
+@pytest.mark.parametrize("kind", ["fixed-block", "moving-block-worst-case"])
+def test_two_trains_never_collide(kind: str) -> None:
+    """A follower sent 40 s behind its leader over three stations keeps clear of its tail."""
+    study = make_study(n_stations=3, spacing_m=1500.0, stopping=True, trains=2)
+    spec = spec_for(study, kind, 40.0)
+    min_gap_m = math.inf
+    with sumo_session(spec) as tracks:
+        sim = Simulation(spec, tracks)
+        while not sim.done:
+            sim.step()
+            if sim.controller.active == 2:
+                lead, follow = (sim.controller.train(v) for v in ("up_000", "up_001"))
+                min_gap_m = min(min_gap_m, lead.front_m - spec.stock.length_m - follow.front_m)
+    assert 0.0 < min_gap_m < 1000.0  # close enough to interact, never overlapping
+
+
+@pytest.mark.parametrize("kind", ["fixed-block", "moving-block-worst-case"])
+def test_follower_is_delayed_but_completes(kind: str) -> None:
+    """Both trains complete; at 40 s headway the follower runs longer than the leader."""
+    study = make_study(n_stations=3, spacing_m=1500.0, stopping=True, trains=2)
+    records = run(spec_for(study, kind, 40.0))
+    times = records.run_time_frame().set_index("train")["run_time_s"]
+    assert set(times.index) == {"up_000", "up_001"}
+    assert times["up_001"] > times["up_000"]
+    passages = records.passage_frame()
+    assert len(passages) == 6 and passages["arrive_s"].notna().sum() == 4
+
+
+def test_moving_block_plain_track_matches_appendix_c(tmp_path: Path) -> None:
+    """No stations: simulated moving-block TPH within 5 % of 3600 v / (L + SBD(v))."""
+    study = make_study(spacing_m=8000.0, trains=6,
+                       sweep={"coarse_headways_s": [40.0, 50.0, 60.0, 70.0, 80.0],
+                              "resolution_s": 1.0, "tolerance": 0.01},
+                       simulation={"jobs": 2})
+    study = study.model_copy(update={"schemes": study.schemes[1:]})
+    (result,) = run_study(study, tmp_path, progress=lambda _: None)
+    sbd_m = float(sbd_distance_m(study.network.mas_mps, sbd_of(study)))
+    analytic_s = (study.rolling_stock.length_m + sbd_m) / study.network.mas_mps
+    assert result.status == "ok"
+    assert result.tph_analytic == pytest.approx(3600.0 / analytic_s)
+    assert result.tph == pytest.approx(result.tph_analytic, rel=0.05)
+
+
+def test_capacity_run_end_to_end(tmp_path: Path) -> None:
+    """`capacity run` on a 4-station line writes CSVs and chart; moving block beats fixed."""
+    study_file = tmp_path / "short.toml"
+    study_file.write_text(
+        'name = "short"\n[network]\nn_stations = 4\n'
+        '[timetable]\ntrains_per_direction = 6\ndwell_s = 20.0\n'
+        '[[schemes]]\ntype = "fixed-block"\n[[schemes]]\ntype = "moving-block-worst-case"\n'
+        '[sweep]\ncoarse_headways_s = [60.0, 120.0, 180.0, 240.0]\nresolution_s = 2.0\n'
+        '[simulation]\njobs = 2\n', encoding="utf-8")
+    out = tmp_path / "out"
+    assert main(["run", str(study_file), "--out", str(out)]) == 0
+    summary = pd.read_csv(out / "summary.csv").set_index("scheme")
+    assert {"min_headway_s", "tph", "tph_analytic"} <= set(summary.columns)
+    assert np.isfinite(summary["tph"]).all() and (summary["tph"] > 0).all()
+    assert summary.loc["moving-block-worst-case", "tph"] > summary.loc["fixed-block", "tph"]
+    assert (out / "headway.png").stat().st_size > 10_000
+    assert (out / "runs" / "fixed-block" / "unimpeded" / "passages.csv").is_file()
+    assert not list(tmp_path.glob(".out.partial-*"))
