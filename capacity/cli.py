@@ -49,6 +49,9 @@ def main(argv: list[str] | None = None) -> int:
     except SafetyViolation as exc:
         print(f"capacity: safety violation: {exc}", file=sys.stderr)
         return 1
+    except RuntimeError as exc:  # netconvert failed or a worker process died
+        print(f"capacity: error: {exc}", file=sys.stderr)
+        return 1
 
 
 def _with_jobs(path: Path, study: Study, jobs: int | None) -> Study:

@@ -112,7 +112,8 @@ def run_spec(
     timetable = timetable_of(study, headway_s)
     if n_trains is not None:
         timetable = dataclasses.replace(timetable, trains_per_direction=n_trains)
-    run_id = f"{scheme.label}/h{headway_s:07.1f}-n{timetable.trains_per_direction}"
+    run_id = (f"{scheme.label} at headway {headway_s:g} s "
+              f"({timetable.trains_per_direction} trains per direction)")
     sim = study.simulation
     return RunSpec(
         run_id=run_id,

@@ -12,6 +12,7 @@ from pathlib import Path
 from typing import Annotated, Literal
 
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
+from pydantic_core import ErrorDetails
 
 from capacity.errors import StudyError
 
@@ -147,6 +148,17 @@ def _field_path(loc: tuple[int | str, ...]) -> str:
     return "".join(parts)
 
 
+def _described(err: ErrorDetails) -> tuple[str, str]:
+    """Field path and problem, with the offending value for unknown names."""
+    field, problem = _field_path(err["loc"]), err["msg"]
+    if err["type"] == "union_tag_invalid":
+        return f"{field}.type", f"unknown scheme type {err['input'].get('type')!r}; " + (
+            "expected one of 'fixed-block', 'moving-block-worst-case'")
+    if err["type"] == "literal_error":
+        return field, f"unknown value {err['input']!r}; {problem[0].lower()}{problem[1:]}"
+    return field, problem
+
+
 def load_study(path: Path) -> Study:
     """Read and validate a study file; any problem becomes one StudyError."""
     if not path.is_file():
@@ -161,7 +173,7 @@ def load_study(path: Path) -> Study:
         study = Study.model_validate(raw)
     except ValidationError as exc:
         err = exc.errors()[0]
-        raise StudyError(str(path), _field_path(err["loc"]), err["msg"]) from None
+        raise StudyError(str(path), *_described(err)) from None
     _check_labels(path, study)
     return study
 

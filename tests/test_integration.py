@@ -145,3 +145,20 @@ def test_capacity_run_end_to_end(tmp_path: Path) -> None:
     assert (out / "headway.png").stat().st_size > 10_000
     assert (out / "runs" / "fixed-block" / "unimpeded" / "passages.csv").is_file()
     assert not list(tmp_path.glob(".out.partial-*"))
+
+
+def test_sbd_assuming_more_braking_than_the_train_has_is_caught(
+        tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    """An SBD braking at 3 m/s² lets the curve outrun the train's brakes: exit 1, no output."""
+    study_file = tmp_path / "unsafe.toml"
+    study_file.write_text(
+        'name = "unsafe"\n[network]\nn_stations = 3\n[timetable]\ntrains_per_direction = 3\n'
+        '[sbd]\nbrake_rate_mps2 = 3.0\nreaction_time_s = 0.0\n'
+        '[[schemes]]\ntype = "moving-block-worst-case"\n'
+        '[sweep]\ncoarse_headways_s = [30.0, 60.0]\n[simulation]\njobs = 1\n', encoding="utf-8")
+    out = tmp_path / "out"
+    assert main(["run", str(study_file), "--out", str(out)]) == 1
+    message = capsys.readouterr().err
+    assert message.startswith("capacity: safety violation: run moving-block-worst-case")
+    assert "permitted speed" in message or "movement authority" in message
+    assert not out.exists() and not list(tmp_path.glob(".out.partial-*"))

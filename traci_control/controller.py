@@ -43,6 +43,7 @@ class ControlledTrain:
     direction: str
     scheduled_depart_s: float
     depart_pos_m: float
+    length_m: float
     state: TrainState
     front_m: float = math.nan
     speed_mps: float = 0.0
@@ -53,7 +54,6 @@ class ControlledTrain:
 
 @dataclass(frozen=True, slots=True)
 class ControlRules:
-    length_m: float
     service_decel_mps2: float
     dt_s: float
     dwell_s: float
@@ -79,13 +79,20 @@ class Controller:
         self.finished: list[ControlledTrain] = []
 
     def admit(
-        self, vehicle_id: str, direction: str, scheduled_depart_s: float, depart_pos_m: float
+        self,
+        vehicle_id: str,
+        direction: str,
+        scheduled_depart_s: float,
+        depart_pos_m: float,
+        length_m: float,
     ) -> None:
+        """Take a train SUMO has just inserted (front at ``depart_pos_m``) under control."""
         self._trains[vehicle_id] = ControlledTrain(
             vehicle_id,
             direction,
             scheduled_depart_s,
             depart_pos_m,
+            length_m,
             initial_state(scheduled_depart_s),
         )
 
@@ -116,9 +123,10 @@ class Controller:
     ) -> None:
         speeds = np.array([observed[t.vehicle_id][0] for t in trains])
         fronts = np.array([t.depart_pos_m + observed[t.vehicle_id][1] for t in trains])
+        lengths = np.array([t.length_m for t in trains])
         order = np.argsort(-fronts, kind="stable")
         fronts, speeds = fronts[order], speeds[order]
-        tails = fronts - self._rules.length_m
+        tails = fronts - lengths[order]
         ma = self._scheme[direction].authorities_m(fronts, tails)
         for k, idx in enumerate(order):
             train = trains[idx]

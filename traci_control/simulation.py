@@ -55,7 +55,8 @@ def make_scheme(plan: SchemePlan, track: TrackDatabase) -> SignallingScheme:
     if plan.signal_positions_m is not None:
         boundaries = tuple(start_m + p for p in plan.signal_positions_m)
     else:
-        assert plan.block_length_m is not None
+        if plan.block_length_m is None:
+            raise ValueError(f"{plan.label}: a fixed-block plan needs a block length")
         boundaries = regular_boundaries_m(start_m, track.length_m, plan.block_length_m)
     return FixedBlock(boundaries, plan.aspects)
 
@@ -106,13 +107,15 @@ def run(spec: RunSpec, network: BuiltNetwork | None = None) -> RunRecords:
         wall0 = time.perf_counter()
         sim = Simulation(spec, tracks)
         deadline_s = sim.last_departure_s + SLOWEST_RUN_FACTOR * _free_run_s(spec, tracks)
-        while not sim.done:
-            time_s = sim.step()
-            if time_s > deadline_s:
-                raise SafetyViolation(
-                    f"{spec.run_id}: trains still running at t={time_s:.0f} s "
-                    f"(deadlock or stalled train)"
-                )
+        try:
+            while not sim.done:
+                if sim.step() > deadline_s:
+                    raise SafetyViolation(
+                        "trains still running long after the last departure "
+                        "(deadlock or stalled train)"
+                    )
+        except SafetyViolation as exc:
+            raise SafetyViolation(f"run {spec.run_id}: {exc}") from None
         return _records(spec, sim.controller, tracks, sim.steps, time.perf_counter() - wall0)
 
 
@@ -152,10 +155,9 @@ class Simulation:
         self.steps += 1
         for vid in sumo_api.departed_ids():
             dep = self._waiting.pop(vid)
-            sumo_api.take_control(vid)
-            self.controller.admit(
-                vid, dep.direction, dep.time_s, self._tracks[dep.direction].stations[0].stop_pos_m
-            )
+            length_m = sumo_api.take_control(vid)
+            depart_pos_m = self._tracks[dep.direction].stations[0].stop_pos_m
+            self.controller.admit(vid, dep.direction, dep.time_s, depart_pos_m, length_m)
         for vid in sumo_api.arrived_ids():
             self.controller.retire(vid)
         _check_collisions(time_s)
@@ -169,7 +171,6 @@ def _controller(
     schemes: Mapping[str, SignallingScheme] | None = None,
 ) -> Controller:
     rules = ControlRules(
-        length_m=spec.stock.length_m,
         service_decel_mps2=spec.stock.service_decel_mps2,
         dt_s=spec.step_length_s,
         dwell_s=spec.timetable.dwell_s,

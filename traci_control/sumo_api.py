@@ -108,10 +108,11 @@ def add_train(vehicle_id: str, route_id: str, type_id: str, depart_pos_m: float)
     )
 
 
-def take_control(vehicle_id: str) -> None:
-    """Called once a train is in the network: speed mode and state subscription."""
+def take_control(vehicle_id: str) -> float:
+    """Called once a train is in the network: speed mode, state subscription; its length."""
     libsumo.vehicle.setSpeedMode(vehicle_id, CONTROLLER_ONLY_SPEED_MODE)
     libsumo.vehicle.subscribe(vehicle_id, _SUBSCRIBED)
+    return float(libsumo.vehicle.getLength(vehicle_id))
 
 
 def observe() -> dict[str, tuple[float, float]]:
