@@ -72,8 +72,12 @@ def _corridor(path: Path, study: Study) -> CorridorSpec:
 
 def _out_dir(path: Path, study: Study, out: Path | None) -> Path:
     folder = out or Path(study.outputs.dir or Path("out") / study.name)
-    if folder.exists() and not folder.is_dir():
-        raise StudyError(str(path), "outputs.dir", f"{folder} exists and is not a folder")
+    field = "--out" if out is not None else "outputs.dir"
+    for existing in (folder, *folder.parents):
+        if existing.exists():
+            if not existing.is_dir():
+                raise StudyError(str(path), field, f"{existing} exists and is not a folder")
+            break
     return folder
 
 

@@ -34,7 +34,7 @@ def judge(headway_s: float, run_times: pd.DataFrame, unimpeded_s: Mapping[str, f
           tolerance: float) -> Probe:
     """Compare every train's run time with the unimpeded run time of its direction."""
     reference = run_times["direction"].map(unimpeded_s)
-    excess = run_times["run_time_s"] / reference - 1.0
+    excess = (run_times["run_time_s"] - reference) / reference  # exact at the boundary
     worst = float(excess.max())
     return Probe(headway_s, float(run_times["run_time_s"].max()), worst,
                  bool(worst <= tolerance))

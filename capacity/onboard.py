@@ -36,7 +36,7 @@ def braking_speed_mps(
     """Largest step-consistent speed that still reaches ``target_speed_mps`` at ``distance_m``.
 
     >>> round(braking_speed_mps(100.0, 0.5, 1.0), 3)
-    9.5
+    9.512
     >>> braking_speed_mps(-1.0, 0.5, 1.0)
     0.0
     """

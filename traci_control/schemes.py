@@ -92,6 +92,15 @@ class FixedBlock:
         occupied_idx = np.append(np.flatnonzero(occ), len(self._edges))
         own = self.block_index(fronts_m)
         first_occ = occupied_idx[np.searchsorted(occupied_idx, own, side="right")]
+        # A follower whose front reached a signal that its leader's tail has not yet
+        # cleared (it stands at its MA, within the controller's tolerance) stays held there.
+        held = np.zeros(len(own), dtype=bool)
+        held[1:] = (
+            (self.block_index(tails_m[:-1]) <= own[1:])
+            & (own[1:] >= 1)
+            & (own[1:] <= self.n_blocks)
+        )
+        first_occ = np.where(held, own, first_occ)
         limit = np.minimum(first_occ, own + self.aspects)
         limit = np.minimum(limit, len(self._edges) - 1)
         authorities: FloatArray = self._edges[limit]

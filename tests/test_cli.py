@@ -1,0 +1,96 @@
+"""`capacity run` on bad input: exit 2, one line on stderr naming file and field, nothing written.
+
+Each case runs the real entry point in a fresh interpreter (``python -m capacity.cli``);
+none gets as far as a simulation.
+"""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from capacity.study import QUICKSTART
+
+ONE_SCHEME = '[[schemes]]\ntype = "fixed-block"\n'
+
+
+def capacity_run(*args: str | Path) -> subprocess.CompletedProcess[str]:
+    return subprocess.run(
+        [sys.executable, "-m", "capacity.cli", "run", *map(str, args)],
+        capture_output=True,
+        text=True,
+        timeout=120,
+        check=False,
+    )
+
+
+def assert_rejected(result: subprocess.CompletedProcess[str], *names: str) -> None:
+    """Exit 2, nothing on stdout, exactly one stderr line that holds every name, no traceback."""
+    assert result.returncode == 2, result.stderr
+    assert result.stdout == ""
+    lines = result.stderr.splitlines()
+    assert len(lines) == 1, result.stderr
+    assert lines[0].startswith("capacity: error: ")
+    assert "Traceback" not in result.stderr
+    for name in names:
+        assert name in lines[0]
+
+
+@pytest.mark.parametrize(
+    ("text", "field"),
+    [
+        pytest.param('nmae = "typo"\n' + ONE_SCHEME, "nmae", id="unknown key"),
+        pytest.param('[sweep]\ntolerance = -0.02\n' + ONE_SCHEME, "sweep.tolerance",
+                     id="negative tolerance"),
+        pytest.param('[rolling_stock]\nservice_decel_mps2 = 0.0\n' + ONE_SCHEME,
+                     "rolling_stock.service_decel_mps2", id="zero decel"),
+        pytest.param('[[schemes]]\ntype = "cbtc"\n', "schemes[0].type", id="unknown scheme"),
+        pytest.param('name = "x"\n[sweep\n', "malformed TOML", id="malformed TOML"),
+    ],
+)
+def test_bad_study_file(tmp_path: Path, text: str, field: str) -> None:
+    """A bad study file is refused before anything is built; --out is not created."""
+    study = tmp_path / "bad.toml"
+    study.write_text(text, encoding="utf-8")
+    out = tmp_path / "out"
+    result = capacity_run(study, "--out", out)
+    assert_rejected(result, str(study), field)
+    assert not out.exists()
+
+
+def test_missing_study_file(tmp_path: Path) -> None:
+    """A study file that does not exist is named; --out is not created."""
+    out = tmp_path / "out"
+    result = capacity_run(tmp_path / "nowhere.toml", "--out", out)
+    assert_rejected(result, str(tmp_path / "nowhere.toml"), "not found")
+    assert not out.exists()
+
+
+def test_zero_jobs(tmp_path: Path) -> None:
+    """--jobs 0 is refused naming the option; --out is not created."""
+    out = tmp_path / "out"
+    result = capacity_run(QUICKSTART, "--out", out, "--jobs", "0")
+    assert_rejected(result, str(QUICKSTART), "--jobs")
+    assert not out.exists()
+
+
+def test_out_is_a_file(tmp_path: Path) -> None:
+    """--out naming an existing file is refused naming --out; the file is left alone."""
+    out = tmp_path / "out"
+    out.write_text("keep me", encoding="utf-8")
+    result = capacity_run(QUICKSTART, "--out", out)
+    assert_rejected(result, str(QUICKSTART), str(out), "--out")
+    assert out.read_text(encoding="utf-8") == "keep me"
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["out"]
+
+
+def test_out_inside_a_file(tmp_path: Path) -> None:
+    """--out below an existing file cannot be created: refused as bad input, not a traceback."""
+    blocker = tmp_path / "file"
+    blocker.write_text("keep me", encoding="utf-8")
+    result = capacity_run(QUICKSTART, "--out", blocker / "out")
+    assert_rejected(result, str(QUICKSTART), str(blocker), "--out")
+    assert blocker.read_text(encoding="utf-8") == "keep me"
