@@ -34,6 +34,8 @@ def judge(headway_s: float, run_times: pd.DataFrame, unimpeded_s: Mapping[str, f
           tolerance: float) -> Probe:
     """Compare every train's run time with the unimpeded run time of its direction."""
     reference = run_times["direction"].map(unimpeded_s)
+    if reference.isna().any():
+        raise ValueError(f"no unimpeded run time for {set(run_times['direction'])}")
     excess = (run_times["run_time_s"] - reference) / reference  # exact at the boundary
     worst = float(excess.max())
     return Probe(headway_s, float(run_times["run_time_s"].max()), worst,

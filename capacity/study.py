@@ -11,7 +11,14 @@ import tomllib
 from pathlib import Path
 from typing import Annotated, Literal
 
-from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
+from pydantic import (
+    BaseModel,
+    ConfigDict,
+    Field,
+    ValidationError,
+    field_validator,
+    model_validator,
+)
 from pydantic_core import ErrorDetails
 
 from capacity.errors import StudyError
@@ -76,13 +83,18 @@ class FixedBlockConfig(_Strict):
     block_length_m: PositiveFloat | None = None
     signal_positions_m: tuple[NonNegativeFloat, ...] | None = None
 
+    @field_validator("signal_positions_m")
+    @classmethod
+    def _increasing(cls, positions_m: tuple[float, ...] | None) -> tuple[float, ...] | None:
+        if positions_m is not None and (
+                len(positions_m) < 2 or list(positions_m) != sorted(set(positions_m))):
+            raise ValueError("needs at least two strictly increasing positions")
+        return positions_m
+
     @model_validator(mode="after")
     def _one_layout(self) -> FixedBlockConfig:
         if self.block_length_m is not None and self.signal_positions_m is not None:
             raise ValueError("give block_length_m or signal_positions_m, not both")
-        positions = self.signal_positions_m or ()
-        if list(positions) != sorted(set(positions)):
-            raise ValueError("signal_positions_m must be strictly increasing")
         return self
 
 
@@ -100,13 +112,14 @@ class SweepConfig(_Strict):
     resolution_s: PositiveFloat = 1.0
     tolerance: Annotated[float, Field(gt=0, lt=1)] = 0.02
 
-    @model_validator(mode="after")
-    def _sorted(self) -> SweepConfig:
-        if len(self.coarse_headways_s) < 2:
-            raise ValueError("coarse_headways_s needs at least two headways")
-        if list(self.coarse_headways_s) != sorted(set(self.coarse_headways_s)):
-            raise ValueError("coarse_headways_s must be strictly increasing")
-        return self
+    @field_validator("coarse_headways_s")
+    @classmethod
+    def _sorted(cls, headways_s: tuple[float, ...]) -> tuple[float, ...]:
+        if len(headways_s) < 2:
+            raise ValueError("needs at least two headways")
+        if list(headways_s) != sorted(set(headways_s)):
+            raise ValueError("must be strictly increasing")
+        return headways_s
 
 
 class SimulationConfig(_Strict):
@@ -150,7 +163,7 @@ def _field_path(loc: tuple[int | str, ...]) -> str:
 
 def _described(err: ErrorDetails) -> tuple[str, str]:
     """Field path and problem, with the offending value for unknown names."""
-    field, problem = _field_path(err["loc"]), err["msg"]
+    field, problem = _field_path(err["loc"]), err["msg"].removeprefix("Value error, ")
     if err["type"] == "union_tag_invalid":
         return f"{field}.type", f"unknown scheme type {err['input'].get('type')!r}; " + (
             "expected one of 'fixed-block', 'moving-block-worst-case'")

@@ -3,6 +3,10 @@
 A train is inserted standing at its first station at its scheduled departure time, runs
 to each station, stops there (service-braking to the platform end) and dwells, or passes
 through when the timetable has no stops, and finally runs off the exit track.
+
+A stop counts as made when the train stands still with its front less than
+``STOP_TOLERANCE_M`` before the stopping point, or anywhere beyond it (an overrun is not
+re-approached; the braking curves never produce one).
 """
 
 from __future__ import annotations
