@@ -17,8 +17,9 @@ from pathlib import Path
 
 from capacity.charts import headway_chart
 from capacity.errors import SafetyViolation, StudyError
+from capacity.ieee1698 import sbd_breakdown
 from capacity.report import console_table, write_tables
-from capacity.runspec import corridor_of
+from capacity.runspec import corridor_of, sbd_of
 from capacity.study import QUICKSTART, Study, load_study
 from capacity.sweep import run_study
 from networks.build import build_network
@@ -89,7 +90,8 @@ def _run(path: Path, study: Study, corridor: CorridorSpec, out_dir: Path) -> int
     partial = Path(tempfile.mkdtemp(prefix=f".{out_dir.name}.partial-", dir=out_dir.parent))
     try:
         results = run_study(study, partial / "runs")
-        summary = write_tables(partial, results, _metadata(path, study, corridor))
+        sbd = sbd_breakdown(study.network.mas_mps, sbd_of(study))
+        summary = write_tables(partial, results, sbd, _metadata(path, study, corridor))
         headway_chart(results, study.sweep.tolerance, partial / study.outputs.chart,
                       f"{study.name}: minimum headway per signalling scheme")
         if out_dir.exists():

@@ -8,8 +8,9 @@ from pathlib import Path
 
 import pandas as pd
 
+from capacity.ieee1698 import SbdBreakdown
 from capacity.sweep import SchemeResult
-from capacity.units import m_to_ft
+from capacity.units import m_to_ft, mps_to_mph
 
 SUMMARY_COLUMNS = ("scheme", "kind", "aspects", "separation_m", "separation_ft",
                    "unimpeded_run_time_s", "min_headway_s", "tph", "tph_analytic", "status")
@@ -42,6 +43,20 @@ def sweep_frame(results: Sequence[SchemeResult]) -> pd.DataFrame:
                                        "passed"])
 
 
+def sbd_frame(breakdown: SbdBreakdown) -> pd.DataFrame:
+    """The IEEE 1698 parts A-J at the MAS (001_0580496f3dee73eb.txt §3.2, Figure 20)."""
+    rows = [{"part": p.letter, "name": p.name, "duration_s": p.duration_s,
+             "speed_in_mps": p.speed_in_mps, "speed_out_mps": p.speed_out_mps,
+             "speed_in_mph": float(mps_to_mph(p.speed_in_mps)),
+             "speed_out_mph": float(mps_to_mph(p.speed_out_mps)),
+             "distance_m": p.distance_m, "distance_ft": float(m_to_ft(p.distance_m))}
+            for p in breakdown.parts]
+    total_m = breakdown.total_m
+    rows.append({"part": "total", "name": "safe braking distance", "distance_m": total_m,
+                 "distance_ft": float(m_to_ft(total_m))})
+    return pd.DataFrame(rows)
+
+
 def console_table(summary: pd.DataFrame) -> str:
     header = (f"{'scheme':<28} {'block / SBD':>16} {'min headway':>12} {'TPH':>7} "
               f"{'TPH Appendix C':>15}")
@@ -54,8 +69,9 @@ def console_table(summary: pd.DataFrame) -> str:
     return "\n".join(lines)
 
 
-def write_tables(folder: Path, results: Sequence[SchemeResult], metadata: dict[str, object],
-                 ) -> pd.DataFrame:
+def write_tables(folder: Path, results: Sequence[SchemeResult], sbd: SbdBreakdown,
+                 metadata: dict[str, object]) -> pd.DataFrame:
+    sbd_frame(sbd).to_csv(folder / "sbd_breakdown.csv", index=False)
     summary = summary_frame(results)
     summary.to_csv(folder / "summary.csv", index=False)
     sweep_frame(results).to_csv(folder / "sweep.csv", index=False)

@@ -143,6 +143,8 @@ def test_capacity_run_end_to_end(tmp_path: Path) -> None:
     assert np.isfinite(summary["tph"]).all() and (summary["tph"] > 0).all()
     assert summary.loc["moving-block-worst-case", "tph"] > summary.loc["fixed-block", "tph"]
     assert (out / "headway.png").stat().st_size > 10_000
+    sbd = pd.read_csv(out / "sbd_breakdown.csv").set_index("part")
+    assert sbd.loc["total", "distance_ft"] == pytest.approx(3530.0, rel=0.005)  # §3.2 eq 6
     assert (out / "runs" / "fixed-block" / "unimpeded" / "passages.csv").is_file()
     assert not list(tmp_path.glob(".out.partial-*"))
 

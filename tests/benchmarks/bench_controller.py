@@ -103,7 +103,10 @@ def plain_setup(spec: RunSpec, out: Path) -> tuple[list[str], list[PlannedTrip],
                          tuple(s.station_id for s in tracks[dep.direction].stations[1:]),
                          spec.timetable.dwell_s) for dep in timetable(spec)]
     routes = {d: net.routes[d] for d in tracks}
-    route_file = write_route_file(out / "trips.rou.xml", spec.stock,
+    # SUMO's own driver brakes at the vType decel: give it the service rate the controller
+    # plans with, so both sides run the same traffic.
+    service = dataclasses.replace(spec.stock, emergency_decel_mps2=spec.stock.service_decel_mps2)
+    route_file = write_route_file(out / "trips.rou.xml", service,
                                   spec.corridor.mas_mps * 1.5, routes, trips)
     extra = [a for k in OUTPUTS for a in (f"--{k}-output", str(out / f"{k}.xml"))]
     command = sumo_api.sumo_command(net.net_file, net.additional_file, route_file,
