@@ -27,6 +27,9 @@ from traci_control.schemes import FixedBlock, MovingBlock, SignallingScheme, reg
 
 STARTER_SIGNAL_OFFSET_M = 1.0  # first signal just beyond the first station's stopping point
 SLOWEST_RUN_FACTOR = 4.0  # a run longer than this times the free run time is a deadlock
+MAX_SPEED_FACTOR = (
+    1.5  # vType maxSpeed and SBD table top, above the MAS: only the controller limits
+)
 
 
 @dataclass(frozen=True, slots=True)
@@ -64,7 +67,7 @@ def make_scheme(plan: SchemePlan, track: TrackDatabase) -> SignallingScheme:
 def make_authority(spec: RunSpec) -> AuthorityModel:
     if spec.scheme.kind == "moving-block-worst-case":
         return SbdSupervisionModel.from_parameters(
-            spec.sbd, spec.corridor.mas_mps * 1.5, spec.step_length_s
+            spec.sbd, spec.corridor.mas_mps * MAX_SPEED_FACTOR, spec.step_length_s
         )
     return ServiceBrakingModel(spec.stock.service_decel_mps2, spec.step_length_s)
 
@@ -82,7 +85,7 @@ def sumo_session(
         route_file = write_route_file(
             Path(tmp) / "trains.rou.xml",
             spec.stock,
-            spec.corridor.mas_mps * 1.5,
+            spec.corridor.mas_mps * MAX_SPEED_FACTOR,
             {d: net.routes[d] for d in directions},
         )
         sumo_api.start(
