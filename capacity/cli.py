@@ -19,9 +19,9 @@ from capacity.charts import headway_chart
 from capacity.errors import SafetyViolation, StudyError
 from capacity.ieee1698 import sbd_breakdown
 from capacity.report import console_table, write_tables
-from capacity.runspec import corridor_of, sbd_of
+from capacity.runspec import corridor_for, corridor_of, sbd_of
 from capacity.study import QUICKSTART, Study, load_study
-from capacity.sweep import run_study
+from capacity.sweep import plans_of, run_study
 from networks.build import build_network
 from networks.lrt import CorridorSpec
 
@@ -41,9 +41,9 @@ def main(argv: list[str] | None = None) -> int:
     try:
         study = load_study(args.study)
         study = _with_jobs(args.study, study, args.jobs)
-        corridor = _corridor(args.study, study)
+        corridors = _corridors(args.study, study)
         out_dir = _out_dir(args.study, study, args.out)
-        return _run(args.study, study, corridor, out_dir)
+        return _run(args.study, study, corridors, out_dir)
     except StudyError as exc:
         print(f"capacity: error: {exc}", file=sys.stderr)
         return 2
@@ -64,11 +64,19 @@ def _with_jobs(path: Path, study: Study, jobs: int | None) -> Study:
     return study.model_copy(update={"simulation": simulation})
 
 
-def _corridor(path: Path, study: Study) -> CorridorSpec:
+def _corridors(path: Path, study: Study) -> list[CorridorSpec]:
+    """The line without signals, then the line each scheme runs on (fixed block: signals)."""
     try:
-        return corridor_of(study)
+        corridors = [corridor_of(study)]
     except ValueError as exc:
         raise StudyError(str(path), "network", str(exc)) from None
+    for i, plan in enumerate(plans_of(study)):
+        try:
+            corridors.append(corridor_for(study, plan))
+        except ValueError as exc:
+            key = "block_length_m" if plan.signal_positions_m is None else "signal_positions_m"
+            raise StudyError(str(path), f"schemes[{i}].{key}", str(exc)) from None
+    return corridors
 
 
 def _out_dir(path: Path, study: Study, out: Path | None) -> Path:
@@ -82,10 +90,11 @@ def _out_dir(path: Path, study: Study, out: Path | None) -> Path:
     return folder
 
 
-def _run(path: Path, study: Study, corridor: CorridorSpec, out_dir: Path) -> int:
+def _run(path: Path, study: Study, corridors: list[CorridorSpec], out_dir: Path) -> int:
     started = time.perf_counter()
-    network = build_network(corridor)
-    print(f"{study.name}: {len(study.schemes)} scheme(s) on {network.net_file.name}")
+    networks = {build_network(c).net_file for c in corridors}
+    print(f"{study.name}: {len(study.schemes)} scheme(s) on {len(networks)} network(s)")
+    corridor = corridors[0]
     out_dir.parent.mkdir(parents=True, exist_ok=True)
     partial = Path(tempfile.mkdtemp(prefix=f".{out_dir.name}.partial-", dir=out_dir.parent))
     try:

@@ -64,6 +64,16 @@ def corridor_of(study: Study) -> CorridorSpec:
     )
 
 
+def corridor_for(study: Study, scheme: SchemePlan) -> CorridorSpec:
+    """The line a scheme runs on: fixed block adds its signals to the SUMO network."""
+    corridor = corridor_of(study)
+    if scheme.kind != "fixed-block":
+        return corridor
+    return dataclasses.replace(
+        corridor, block_length_m=scheme.block_length_m, signal_offsets_m=scheme.signal_positions_m
+    )
+
+
 def stock_of(study: Study) -> RollingStock:
     s = study.rolling_stock
     return BUILT_IN_STOCK[s.name](length_m=s.length_m, service_decel_mps2=s.service_decel_mps2)
@@ -112,12 +122,14 @@ def run_spec(
     timetable = timetable_of(study, headway_s)
     if n_trains is not None:
         timetable = dataclasses.replace(timetable, trains_per_direction=n_trains)
-    run_id = (f"{scheme.label} at headway {headway_s:g} s "
-              f"({timetable.trains_per_direction} trains per direction)")
+    run_id = (
+        f"{scheme.label} at headway {headway_s:g} s "
+        f"({timetable.trains_per_direction} trains per direction)"
+    )
     sim = study.simulation
     return RunSpec(
         run_id=run_id,
-        corridor=corridor_of(study),
+        corridor=corridor_for(study, scheme),
         stock=stock_of(study),
         sbd=sbd_of(study),
         scheme=scheme,

@@ -4,7 +4,8 @@ A *route position* is the distance in metres from the start of the direction's f
 the internal junction lanes between edges exactly as SUMO's ``vehicle.getDistance`` does, so that
 ``route_position_m(getRoadID, getLanePosition) == departPos + getDistance`` for a train on the
 route.  Speed limits and grades are piecewise constant over sections that start at the given
-positions; a grade is in percent, positive uphill in the running direction.
+positions; a grade is in percent, positive uphill in the running direction.  Signals are given by
+the route position of the point a train's front reaches them.
 
 This module is pure (no SUMO imports); ``networks.trackdb`` derives a database from a SUMO network.
 
@@ -13,7 +14,7 @@ This module is pure (no SUMO imports); ``networks.trackdb`` derives a database f
 ...     speed_starts_m=(0.0, 150.0), speed_limits_mps=(22.352, 11.176),
 ...     grade_starts_m=(0.0,), grades_pct=(0.0,),
 ...     stations=(Station("s1", "Station 1", stop_pos_m=250.0, platform_start_m=200.0),),
-...     internal_edges=(":j_0",), internal_start_m=(100.0,))
+...     internal_edges=(":j_0",), internal_start_m=(100.0,), signal_positions_m=(100.0,))
 >>> db.route_position_m("b", 10.0)
 110.1
 >>> db.route_position_m(":j_0", 0.05)
@@ -99,7 +100,9 @@ class TrackDatabase:
 
     ``internal_edges``/``internal_start_m`` give the junction-internal edges (ids starting with
     ':') SUMO reports while a train's front is on a junction, at the route position where each
-    begins (the end of the preceding edge).
+    begins (the end of the preceding edge). ``signal_positions_m`` are the route positions of the
+    direction's signals in running order (a signal at a node stands at the end of the edge
+    entering it); empty for an unsignalled line.
     """
 
     direction: str
@@ -113,6 +116,7 @@ class TrackDatabase:
     stations: tuple[Station, ...]
     internal_edges: tuple[str, ...] = ()
     internal_start_m: tuple[float, ...] = ()
+    signal_positions_m: tuple[float, ...] = ()
     _start_by_edge_m: dict[str, float] = field(init=False, repr=False, compare=False)
     _stop_pos_m: tuple[float, ...] = field(init=False, repr=False, compare=False)
 
@@ -132,6 +136,7 @@ class TrackDatabase:
             raise ValueError("speed limits must be positive")
         _check_sections("grade", self.grade_starts_m, self.grades_pct)
         self._check_stations()
+        self._check_signals()
         starts = dict(zip(self.internal_edges, self.internal_start_m, strict=True))
         starts.update(zip(self.edges, self.edge_start_m, strict=True))
         object.__setattr__(self, "_start_by_edge_m", starts)
@@ -144,6 +149,13 @@ class TrackDatabase:
         for s in self.stations:
             if s.platform_start_m < 0.0 or s.stop_pos_m > self.length_m:
                 raise ValueError(f"station {s.station_id} lies outside the route")
+
+    def _check_signals(self) -> None:
+        signals_m = self.signal_positions_m
+        if any(b <= a for a, b in pairwise(signals_m)):
+            raise ValueError("signal positions must be strictly increasing (running order)")
+        if not all(0.0 <= s <= self.length_m for s in signals_m):  # also rejects NaN
+            raise ValueError("signal positions must lie within [0, length_m]")
 
     def route_position_m(self, edge_id: str, lane_pos_m: float) -> float:
         """Route position of a point at ``lane_pos_m`` on ``edge_id`` (route or internal edge).

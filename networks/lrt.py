@@ -10,11 +10,18 @@ same geographic name in both directions. "up" runs on y = 0 with x increasing, "
 y = track_spacing_m with x decreasing (right-hand running); the two tracks share no edge or node.
 Edge ids follow the running order: ``<dir>_00`` is the entry track up to the direction's first
 station, ``<dir>_01`` .. ``<dir>_15`` leave its 1st .. 15th station, ``<dir>_exit`` leaves the last
-one. With ``block_length_m`` set, every station node and a node every ``block_length_m`` after each
-station (or after the entry node) become ``rail_signal`` nodes; a block shorter than half a block
-before the next station is merged into the previous one, and the extra pieces of a split edge are
-named ``<edge>b1``, ``<edge>b2``... Each station has one ``<trainStop>`` per direction on the edge
-ending at it. Node z gives the elevation (flat unless ``elevation_profile_m`` says otherwise).
+one. Each station has one ``<trainStop>`` per direction on the edge ending at it. Node z gives the
+elevation (flat unless ``elevation_profile_m`` says otherwise).
+
+Signals. Both directions get the same signals, by distance in the running direction from their
+first station's stopping point (the station node): the starter at ``STARTER_SIGNAL_OFFSET_M``, then
+one every ``block_length_m`` strictly before the far end node, or one at the starter position plus
+each of ``signal_offsets_m`` (0 is the starter itself). A signal is a ``rail_signal`` node splitting
+its edge; the pieces after it are named ``<edge>b1``, ``<edge>b2``... A signal within 1e-6 m of a
+station node makes that node the ``rail_signal``; one that close to an elevation break stands on
+it. Station nodes are otherwise ``priority`` nodes. The grid is laid in chainage: SUMO's route
+positions add a ~0.1 m internal lane at every junction (``networks.trackdb`` reads the signals'
+route positions back from the built network).
 
 >>> spec = CorridorSpec(name="tiny", line_length_m=2000.0, n_stations=3, station_spacing_m=1000.0)
 >>> nodes, edges, routes = corridor_layout(spec)
@@ -37,6 +44,7 @@ from xml.sax.saxutils import quoteattr
 
 __all__ = [
     "DIRECTIONS",
+    "STARTER_SIGNAL_OFFSET_M",
     "CorridorSpec",
     "PlainEdge",
     "PlainNode",
@@ -49,6 +57,7 @@ __all__ = [
 M_PER_MILE: Final = 1609.344  # international mile, exact
 MAS_50_MPH_MPS: Final = 22.352  # 50 mph * 0.44704 m/s per mph; Thurston §3.2, Appendix C
 DIRECTIONS: Final = ("up", "down")
+STARTER_SIGNAL_OFFSET_M: Final = 1.0  # starter signal, beyond the first station's stopping point
 _NAME_RE: Final = re.compile(r"[A-Za-z0-9_-]+")
 _CHAINAGE_TOL_M: Final = 1e-6
 
@@ -63,7 +72,8 @@ class CorridorSpec:
     """Geometry of a double-track corridor; see the module docstring for the layout.
 
     ``elevation_profile_m`` holds ``(chainage_m, elevation_m)`` points, interpolated linearly and
-    held constant beyond the ends; empty means flat at z = 0.
+    held constant beyond the ends; empty means flat at z = 0. ``block_length_m`` and
+    ``signal_offsets_m`` (at most one of them) place the signals; neither means no signals.
     """
 
     name: str = "lrt"
@@ -76,6 +86,7 @@ class CorridorSpec:
     platform_length_m: float = 250.0
     track_spacing_m: float = 4.0
     block_length_m: float | None = None
+    signal_offsets_m: tuple[float, ...] | None = None
     elevation_profile_m: tuple[tuple[float, float], ...] = ()
 
     def __post_init__(self) -> None:
@@ -93,17 +104,73 @@ class CorridorSpec:
             self.platform_length_m <= min(self.entry_track_m, self.station_spacing_m),
             "a platform must fit on the entry track and between stations",
         )
-        block_m = self.block_length_m
-        _require(
-            block_m is None or (math.isfinite(block_m) and block_m >= self.platform_length_m),
-            "block_length_m must be finite and at least platform_length_m",
-        )
         chainages = [c for c, _ in self.elevation_profile_m]
         _require(all(b > a for a, b in pairwise(chainages)), "profile chainages must increase")
         _require(
             all(math.isfinite(v) for p in self.elevation_profile_m for v in p),
             "elevation_profile_m must be finite",
         )
+        self._check_signals()
+
+    def _check_signals(self) -> None:
+        block_m, offsets_m = self.block_length_m, self.signal_offsets_m
+        _require(block_m is None or offsets_m is None, "give block_length_m or signal_offsets_m")
+        _require(
+            block_m is None or (math.isfinite(block_m) and block_m >= self.platform_length_m),
+            "block_length_m must be finite and at least platform_length_m (a shorter block "
+            "puts a signal on every platform)",
+        )
+        if offsets_m is not None:
+            room_m = self.far_end_distance_m - STARTER_SIGNAL_OFFSET_M - _CHAINAGE_TOL_M
+            _require(bool(offsets_m), "signal_offsets_m must not be empty (None: no signals)")
+            _require(all(math.isfinite(o) and o >= 0.0 for o in offsets_m), "offsets must be >= 0")
+            _require(all(b > a for a, b in pairwise(offsets_m)), "offsets must strictly increase")
+            _require(
+                offsets_m[-1] < room_m, f"signal offset {offsets_m[-1]} m: beyond the route end"
+            )
+        for dist_m in offsets_m or ():
+            k = self._platform_holding(STARTER_SIGNAL_OFFSET_M + dist_m)
+            _require(
+                k is None,
+                f"signal {dist_m} m after the first station: on the platform "
+                f"of station #{k} in running order (a trainStop needs one edge)",
+            )
+
+    def _platform_holding(self, dist_m: float) -> int | None:
+        """Running-order number of the station whose platform strictly contains the point."""
+        k = math.ceil(dist_m / self.station_spacing_m)  # next station at or after it, 0-based
+        to_stop_m = k * self.station_spacing_m - dist_m
+        inside = _CHAINAGE_TOL_M < to_stop_m < self.platform_length_m - _CHAINAGE_TOL_M
+        return k + 1 if inside and k < self.n_stations else None
+
+    @property
+    def far_end_distance_m(self) -> float:
+        """Distance from the first station to the far end node (end of the exit track)."""
+        return self.line_length_m + self.exit_track_m
+
+    def signal_distances_m(self) -> tuple[float, ...]:
+        """Signals by distance from the first station's stopping point, running direction.
+
+        >>> CorridorSpec(block_length_m=10000.0).signal_distances_m()
+        (1.0, 10001.0, 20001.0)
+        >>> CorridorSpec(signal_offsets_m=(0.0, 500.0)).signal_distances_m()
+        (1.0, 501.0)
+        >>> CorridorSpec(block_length_m=1500.0).signal_distances_m()[:3]  # on platforms
+        (1.0, 1609.344, 3218.688)
+        """
+        start_m = STARTER_SIGNAL_OFFSET_M
+        if self.signal_offsets_m is not None:
+            return tuple(start_m + o for o in self.signal_offsets_m)
+        if self.block_length_m is None:
+            return ()
+        room_m = self.far_end_distance_m - _CHAINAGE_TOL_M - start_m
+        count = math.ceil(room_m / self.block_length_m)  # k * block < room_m for k < count
+        return tuple(self._snapped(start_m + k * self.block_length_m) for k in range(count))
+
+    def _snapped(self, dist_m: float) -> float:
+        """A grid signal that would stand on a platform moves to its platform end (starter)."""
+        k = self._platform_holding(dist_m)
+        return dist_m if k is None else (k - 1) * self.station_spacing_m
 
     def station_chainage_m(self, number: int) -> float:
         """Chainage of Station ``number`` (1-based, geographic).
@@ -175,47 +242,50 @@ def _node(spec: CorridorSpec, direction: str, node_id: str, x_m: float, kind: st
     return PlainNode(node_id, x_m, y_m, spec.elevation_m(x_m), kind)
 
 
-def _majors(spec: CorridorSpec, direction: str) -> list[_Major]:
-    """Entry node, stations in running order, far end."""
+def _signal_chainages_m(spec: CorridorSpec, direction: str) -> list[float]:
+    """Chainages of the direction's signals in running order (snapped onto elevation breaks)."""
+    sign = 1.0 if direction == "up" else -1.0
+    first_m = spec.station_chainage_m(1 if direction == "up" else spec.n_stations)
+    breaks_m = [c for c, _ in spec.elevation_profile_m]
+    chainages_m = []
+    for dist_m in spec.signal_distances_m():
+        x_m = first_m + sign * dist_m
+        chainages_m.append(next((c for c in breaks_m if abs(c - x_m) <= _CHAINAGE_TOL_M), x_m))
+    return chainages_m
+
+
+def _majors(spec: CorridorSpec, direction: str, signals_m: list[float]) -> list[_Major]:
+    """Entry node, stations in running order (rail_signal if a signal is there), far end."""
     d, n_stations = direction, spec.n_stations
     sign = 1.0 if d == "up" else -1.0
     numbers = list(range(1, n_stations + 1) if d == "up" else range(n_stations, 0, -1))
     first, last = spec.station_chainage_m(numbers[0]), spec.station_chainage_m(numbers[-1])
-    station_kind = "priority" if spec.block_length_m is None else "rail_signal"
     entry_x_m = first - sign * spec.entry_track_m
     majors = [_Major(_node(spec, d, f"{d}_entry", entry_x_m, "dead_end"), f"{d}_00", None)]
     for i, n in enumerate(numbers, start=1):
-        node = _node(spec, d, f"{d}_st{n:02d}", spec.station_chainage_m(n), station_kind)
+        x_m = spec.station_chainage_m(n)
+        signal = any(abs(s - x_m) <= _CHAINAGE_TOL_M for s in signals_m)
+        node = _node(spec, d, f"{d}_st{n:02d}", x_m, "rail_signal" if signal else "priority")
         majors.append(_Major(node, f"{d}_{i:02d}" if i < len(numbers) else f"{d}_exit", n))
     end_x_m = last + sign * spec.exit_track_m
     majors.append(_Major(_node(spec, d, f"{d}_end", end_x_m, "dead_end"), "", None))
     return majors
 
 
-def _block_offsets_m(section_m: float, block_length_m: float | None) -> list[float]:
-    """Signal offsets after a section's start; a remainder under half a block is merged.
-
-    >>> [round(x, 3) for x in _block_offsets_m(1609.344, 500.0)]
-    [500.0, 1000.0]
-    >>> [round(x, 3) for x in _block_offsets_m(1609.344, 1609.344 / 4)]
-    [402.336, 804.672, 1207.008]
-    """
-    if block_length_m is None:
-        return []
-    count = math.floor(section_m / block_length_m - 0.5 + 1e-9)
-    return [k * block_length_m for k in range(1, count + 1)]
-
-
 def _section(
-    spec: CorridorSpec, direction: str, major: _Major, following: _Major
+    spec: CorridorSpec, direction: str, major: _Major, following: _Major, signals_m: list[float]
 ) -> tuple[list[PlainNode], list[PlainEdge]]:
-    """The signal nodes inside one section and the edges covering it, in running order."""
+    """The signal nodes strictly inside one section and the edges covering it, in running order."""
     a, b = major.node, following.node
-    offsets = _block_offsets_m(abs(b.x_m - a.x_m), spec.block_length_m)
     sign = 1.0 if b.x_m > a.x_m else -1.0
+    inside_m = [
+        x
+        for x in signals_m
+        if sign * (x - a.x_m) > _CHAINAGE_TOL_M and sign * (b.x_m - x) > _CHAINAGE_TOL_M
+    ]
     signals = [
-        _node(spec, direction, f"{a.node_id}_sig{k}", a.x_m + sign * o, "rail_signal")
-        for k, o in enumerate(offsets, start=1)
+        _node(spec, direction, f"{a.node_id}_sig{k}", x_m, "rail_signal")
+        for k, x_m in enumerate(inside_m, start=1)
     ]
     bounds = [a, *signals, b]
     edges = [
@@ -235,11 +305,12 @@ def _direction_layout(
     spec: CorridorSpec, direction: str
 ) -> tuple[list[PlainNode], list[PlainEdge], tuple[str, ...]]:
     """Nodes, edges and route of one direction."""
-    majors = _majors(spec, direction)
+    signals_m = _signal_chainages_m(spec, direction)
+    majors = _majors(spec, direction, signals_m)
     nodes: list[PlainNode] = []
     edges: list[PlainEdge] = []
     for major, following in pairwise(majors):
-        signals, section_edges = _section(spec, direction, major, following)
+        signals, section_edges = _section(spec, direction, major, following, signals_m)
         nodes += [major.node, *signals]
         edges += section_edges
     nodes.append(majors[-1].node)

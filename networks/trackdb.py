@@ -2,9 +2,10 @@
 
 The SUMO network is the single source of truth: edge and internal-lane lengths (each junction adds
 a ~0.1 m internal lane that counts in ``vehicle.getDistance``), lane speeds for the speed limits,
-lane shape z for the grades, and the ``<trainStop>`` elements of the additional file for the
-stations. Only the direction's edge list comes from ``BuiltNetwork.routes``, and it is checked
-against the network's connections.
+lane shape z for the grades, the ``<trainStop>`` elements of the additional file for the
+stations, and the ``rail_signal`` junctions for the signals (at the end of the edge entering
+one). Only the direction's edge list comes from ``BuiltNetwork.routes``, and it is checked against
+the network's connections.
 """
 
 from __future__ import annotations
@@ -147,6 +148,15 @@ def _stations(
     return tuple(sorted(stations, key=lambda s: s.stop_pos_m))
 
 
+def _signal_positions_m(sumo_net: Any, normal: Sequence[_Piece]) -> tuple[float, ...]:
+    """End of every route edge whose to-node is a ``rail_signal`` junction, in running order."""
+    return tuple(
+        p.start_m + p.length_m
+        for p in normal
+        if sumo_net.getEdge(p.edge_id).getToNode().getType() == "rail_signal"
+    )
+
+
 def _lane_pos(text: str | None, default_m: float, length_m: float) -> float:
     """A SUMO stop position attribute; negative values count from the lane end."""
     pos_m = default_m if text is None else float(text)
@@ -177,4 +187,5 @@ def track_database(net: BuiltNetwork, direction: str) -> TrackDatabase:
         ),
         internal_edges=tuple(p.edge_id for p in internal),
         internal_start_m=tuple(p.start_m for p in internal),
+        signal_positions_m=_signal_positions_m(sumo_net, normal),
     )

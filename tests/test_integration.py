@@ -16,8 +16,8 @@ from capacity.ieee1698 import sbd_distance_m
 from capacity.runspec import RunSpec, run_spec, sbd_of
 from capacity.study import Study
 from capacity.sweep import plans_of, run_study
-from traci_control.schemes import FloatArray
-from traci_control.simulation import Simulation, run, sumo_session
+from traci_control.schemes import FixedBlock, FloatArray
+from traci_control.simulation import Simulation, make_scheme, run, sumo_session
 
 pytestmark = pytest.mark.integration
 
@@ -164,3 +164,21 @@ def test_sbd_assuming_more_braking_than_the_train_has_is_caught(
     assert message.startswith("capacity: safety violation: run moving-block-worst-case")
     assert "permitted speed" in message or "movement authority" in message
     assert not out.exists() and not list(tmp_path.glob(".out.partial-*"))
+
+
+def test_fixed_block_blocks_are_the_network_signals() -> None:
+    """Study signal positions become rail_signal nodes; the controller's blocks start there."""
+    study = make_study(n_stations=3, spacing_m=1500.0, stopping=True, trains=2,
+                       schemes=[{"type": "fixed-block",
+                                 "signal_positions_m": [0.0, 600.0, 1200.0, 2000.0]}])
+    spec = spec_for(study, "fixed-block", 60.0)
+    with sumo_session(spec) as tracks:
+        track = tracks["up"]
+        scheme = make_scheme(spec.scheme, track)
+    stop_m = track.stations[0].stop_pos_m
+    # chainage offsets from the starter, 1 m past the stop; + 0.1 m per junction passed
+    expected_m = [stop_m + 1.1, stop_m + 601.2, stop_m + 1201.3, stop_m + 2001.5]
+    assert track.signal_positions_m == pytest.approx(expected_m, abs=1e-6)
+    assert isinstance(scheme, FixedBlock)
+    assert scheme.boundaries_m == (*track.signal_positions_m, track.length_m)
+    assert len(run(spec).run_times) == 2

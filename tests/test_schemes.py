@@ -17,7 +17,7 @@ import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 
-from traci_control.schemes import FixedBlock, MovingBlock, regular_boundaries_m
+from traci_control.schemes import FixedBlock, MovingBlock
 
 # Five 100 m blocks: block 0 = [0, 100), ..., block 4 = [400, 500); exit track beyond 500.
 B = (0.0, 100.0, 200.0, 300.0, 400.0, 500.0)
@@ -270,37 +270,3 @@ def test_moving_block_rejects_negative_margin() -> None:
     with pytest.raises(ValueError, match="margin_m"):
         MovingBlock(-0.1)
 
-
-# --- regular block layout --------------------------------------------------------------------
-
-
-def test_regular_boundaries_by_hand() -> None:
-    """1000 m from 401 m in 300 m blocks: four blocks, the last one ends past the line end."""
-    assert regular_boundaries_m(401.0, 1401.0, 300.0) == (401.0, 701.0, 1001.0, 1301.0, 1601.0)
-    assert regular_boundaries_m(0.0, 900.0, 300.0) == (0.0, 300.0, 600.0, 900.0)
-
-
-@pytest.mark.parametrize("block_length_m", [0.0, -300.0, math.nan])
-def test_regular_boundaries_reject_non_positive_length(block_length_m: float) -> None:
-    """Zero, negative or NaN block lengths are refused."""
-    with pytest.raises(ValueError, match="block_length_m"):
-        regular_boundaries_m(0.0, 1000.0, block_length_m)
-
-
-@given(
-    start_m=st.floats(0.0, 1e5),
-    length_m=st.floats(1.0, 1e5),
-    block_length_m=st.floats(10.0, 1e4),
-)
-def test_regular_boundaries_cover_the_line_with_the_fewest_blocks(
-    start_m: float, length_m: float, block_length_m: float
-) -> None:
-    """Equal blocks from the start; the last ends at/after the end, the one before it does not."""
-    end_m = start_m + length_m
-    b = regular_boundaries_m(start_m, end_m, block_length_m)
-    assert b[0] == start_m
-    assert b[-1] >= end_m
-    # a line of exactly k blocks may get a (k+1)-th past its end through rounding of
-    # (end - start) / length just above k; allow that, and nothing more
-    assert b[-2] < end_m * (1.0 + 1e-12)
-    assert np.diff(b) == pytest.approx(block_length_m, rel=1e-9)

@@ -5,7 +5,9 @@ A scheme sees one direction's trains as arrays sorted from the front-most train 
 ``math.inf`` means no limit within the simulated line (the train runs off the exit track).
 
 Fixed block (cab-signal aspect model, documented in README "Signalling schemes"):
-  * signals stand at the block boundaries ``b_0 < b_1 < ...``; block k is ``[b_k, b_k+1)``;
+  * signals stand at the block boundaries ``b_0 < b_1 < ...`` -- the rail_signal nodes of the
+    SUMO network (capacity.track.TrackDatabase.signal_positions_m) and the route end;
+    block k is ``[b_k, b_k+1)``;
   * a block is occupied from the moment a train's front passes ``b_k`` until its tail
     passes ``b_k+1``;
   * with N aspects a train whose front is in block i knows the state of at most N-1
@@ -105,11 +107,3 @@ class FixedBlock:
         limit = np.minimum(limit, len(self._edges) - 1)
         authorities: FloatArray = self._edges[limit]
         return authorities
-
-
-def regular_boundaries_m(start_m: float, end_m: float, block_length_m: float) -> tuple[float, ...]:
-    """Signals every ``block_length_m`` from ``start_m``; the last block ends at/after ``end_m``."""
-    if not block_length_m > 0:
-        raise ValueError(f"block_length_m must be > 0, got {block_length_m}")
-    n = math.ceil((end_m - start_m) / block_length_m)
-    return tuple(start_m + k * block_length_m for k in range(n + 1))

@@ -23,9 +23,8 @@ from networks.trackdb import track_database
 from traci_control import sumo_api
 from traci_control.controller import Controller, ControlRules, passages_of, run_time_of
 from traci_control.routes import TRAIN_TYPE_ID, write_route_file
-from traci_control.schemes import FixedBlock, MovingBlock, SignallingScheme, regular_boundaries_m
+from traci_control.schemes import FixedBlock, MovingBlock, SignallingScheme
 
-STARTER_SIGNAL_OFFSET_M = 1.0  # first signal just beyond the first station's stopping point
 SLOWEST_RUN_FACTOR = 4.0  # a run longer than this times the free run time is a deadlock
 MAX_SPEED_FACTOR = (
     1.5  # vType maxSpeed and SBD table top, above the MAS: only the controller limits
@@ -52,16 +51,12 @@ def timetable(spec: RunSpec) -> list[Departure]:
 
 
 def make_scheme(plan: SchemePlan, track: TrackDatabase) -> SignallingScheme:
+    """The scheme of a plan; fixed-block boundaries are the network's signals + route end."""
     if plan.kind == "moving-block-worst-case":
         return MovingBlock(plan.margin_m)
-    start_m = track.stations[0].stop_pos_m + STARTER_SIGNAL_OFFSET_M
-    if plan.signal_positions_m is not None:
-        boundaries = tuple(start_m + p for p in plan.signal_positions_m)
-    else:
-        if plan.block_length_m is None:
-            raise ValueError(f"{plan.label}: a fixed-block plan needs a block length")
-        boundaries = regular_boundaries_m(start_m, track.length_m, plan.block_length_m)
-    return FixedBlock(boundaries, plan.aspects)
+    if not track.signal_positions_m:
+        raise ValueError(f"{plan.label}: the network of direction {track.direction} has no signals")
+    return FixedBlock((*track.signal_positions_m, track.length_m), plan.aspects)
 
 
 def make_authority(spec: RunSpec) -> AuthorityModel:

@@ -93,8 +93,7 @@ def plain_sumo(command: list[str], deadline_s: float) -> tuple[int, float, float
 
 def plain_setup(spec: RunSpec, out: Path) -> tuple[list[str], list[PlannedTrip], int]:
     """SUMO command, trips and rail signals per direction of the signalled corridor."""
-    block_m = spec.scheme.block_length_m
-    net = build_network(dataclasses.replace(spec.corridor, block_length_m=block_m))
+    net = build_network(spec.corridor)  # the controller's own signalled network
     tracks = {d: track_database(net, d) for d in spec.timetable.directions}
     # The train starts at station 1 at its scheduled time, as under the controller (which
     # inserts it there and lets it go at once): stops at every later trainStop.
@@ -186,7 +185,7 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
     spec = controller_spec(args.headway_s, args.trains)
     scheme = make_scheme(spec.scheme, track_database(build_network(spec.corridor), "up"))
-    blocks = len(scheme.boundaries_m) if isinstance(scheme, FixedBlock) else 0
+    blocks = scheme.n_blocks if isinstance(scheme, FixedBlock) else 0
     with tempfile.TemporaryDirectory(prefix="bench-plain-") as tmp:
         plain, trips, signals = bench_plain(spec, args.repeat, Path(tmp))
         checks = plain_checks(Path(tmp), trips)
@@ -197,8 +196,8 @@ def main(argv: list[str] | None = None) -> int:
           f"trains, headway {t.headway_s:.0f} s, dwell {t.dwell_s:.0f} s, step "
           f"{spec.step_length_s} s, median of {args.repeat}")
     print(f"signals : {spec.scheme.label}, {spec.scheme.aspects} aspects, block "
-          f"{spec.scheme.block_length_m:.1f} m; controller {blocks} signals per direction, "
-          f"plain SUMO {signals} rail_signal nodes per direction")
+          f"{spec.scheme.block_length_m:.1f} m; one network: {signals} rail_signal nodes per "
+          f"direction, the controller's {blocks} blocks start at them")
     print(f"{'side':<22}{'steps':>7}{'loop s':>9}{'total s':>9}{'ms/step':>9}"
           f"{'trains':>8}{'mean run s':>11}")
     print(ours.row())
