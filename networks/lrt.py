@@ -132,7 +132,7 @@ class CorridorSpec:
             k = self._platform_holding(STARTER_SIGNAL_OFFSET_M + dist_m)
             _require(
                 k is None,
-                f"signal {dist_m} m after the first station: on the platform "
+                f"signal offset {dist_m} m: on the platform "
                 f"of station #{k} in running order (a trainStop needs one edge)",
             )
 

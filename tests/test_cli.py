@@ -49,6 +49,10 @@ def assert_rejected(result: subprocess.CompletedProcess[str], *names: str) -> No
                      "rolling_stock.service_decel_mps2", id="zero decel"),
         pytest.param('[[schemes]]\ntype = "cbtc"\n', "schemes[0].type", id="unknown scheme"),
         pytest.param('name = "x"\n[sweep\n', "malformed TOML", id="malformed TOML"),
+        pytest.param('[[schemes]]\ntype = "fixed-block"\nblock_length_m = 100.0\n',
+                     "schemes[0].block_length_m", id="block shorter than a platform"),
+        pytest.param('[[schemes]]\ntype = "fixed-block"\nsignal_positions_m = [0.0, 1500.0]\n',
+                     "schemes[0].signal_positions_m", id="signal on a platform"),
     ],
 )
 def test_bad_study_file(tmp_path: Path, text: str, field: str) -> None:
