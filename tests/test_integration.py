@@ -127,17 +127,23 @@ def test_moving_block_plain_track_matches_appendix_c(tmp_path: Path) -> None:
     assert result.tph == pytest.approx(result.tph_analytic, rel=0.05)
 
 
+def run_cli(tmp_path: Path, study_toml: str) -> tuple[int, Path]:
+    """``capacity run`` on a study written into tmp_path; (exit code, output folder)."""
+    study_file = tmp_path / "study.toml"
+    study_file.write_text(study_toml, encoding="utf-8")
+    out = tmp_path / "out"
+    return main(["run", str(study_file), "--out", str(out)]), out
+
+
 def test_capacity_run_end_to_end(tmp_path: Path) -> None:
     """`capacity run` on a 4-station line writes CSVs and chart; moving block beats fixed."""
-    study_file = tmp_path / "short.toml"
-    study_file.write_text(
+    code, out = run_cli(tmp_path,
         'name = "short"\n[network]\nn_stations = 4\n'
         '[timetable]\ntrains_per_direction = 6\ndwell_s = 20.0\n'
         '[[schemes]]\ntype = "fixed-block"\n[[schemes]]\ntype = "moving-block-worst-case"\n'
         '[sweep]\ncoarse_headways_s = [60.0, 120.0, 180.0, 240.0]\nresolution_s = 2.0\n'
-        '[simulation]\njobs = 2\n', encoding="utf-8")
-    out = tmp_path / "out"
-    assert main(["run", str(study_file), "--out", str(out)]) == 0
+        '[simulation]\njobs = 2\n')
+    assert code == 0
     summary = pd.read_csv(out / "summary.csv").set_index("scheme")
     assert {"min_headway_s", "tph", "tph_analytic"} <= set(summary.columns)
     assert np.isfinite(summary["tph"]).all() and (summary["tph"] > 0).all()
@@ -152,14 +158,12 @@ def test_capacity_run_end_to_end(tmp_path: Path) -> None:
 def test_sbd_assuming_more_braking_than_the_train_has_is_caught(
         tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     """An SBD braking at 3 m/s² lets the curve outrun the train's brakes: exit 1, no output."""
-    study_file = tmp_path / "unsafe.toml"
-    study_file.write_text(
+    code, out = run_cli(tmp_path,
         'name = "unsafe"\n[network]\nn_stations = 3\n[timetable]\ntrains_per_direction = 3\n'
         '[sbd]\nbrake_rate_mps2 = 3.0\nreaction_time_s = 0.0\n'
         '[[schemes]]\ntype = "moving-block-worst-case"\n'
-        '[sweep]\ncoarse_headways_s = [30.0, 60.0]\n[simulation]\njobs = 1\n', encoding="utf-8")
-    out = tmp_path / "out"
-    assert main(["run", str(study_file), "--out", str(out)]) == 1
+        '[sweep]\ncoarse_headways_s = [30.0, 60.0]\n[simulation]\njobs = 1\n')
+    assert code == 1
     message = capsys.readouterr().err
     assert message.startswith("capacity: safety violation: run moving-block-worst-case")
     assert "permitted speed" in message or "movement authority" in message
