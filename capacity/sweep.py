@@ -55,12 +55,19 @@ def analytic_tph(study: Study, plan: SchemePlan) -> float:
     """
     mas_mps = study.network.mas_mps
     stock = stock_of(study)
+    d_b = separation_m(study, plan)
     if plan.kind == "moving-block-worst-case":
-        d_b = float(sbd_distance_m(mas_mps, sbd_of(study))) + plan.margin_m
+        d_b += plan.margin_m
     else:
-        block_m = plan.block_length_m or _mean_block_m(plan)
-        d_b = block_m + mas_mps**2 / (2.0 * stock.service_decel_mps2)
+        d_b += mas_mps**2 / (2.0 * stock.service_decel_mps2)
     return float(appendix_c_tph(mas_mps, stock.length_m, d_b))
+
+
+def separation_m(study: Study, plan: SchemePlan) -> float:
+    """Worst-case SBD at the MAS (moving block) or the (mean) block length (fixed block)."""
+    if plan.kind == "moving-block-worst-case":
+        return float(sbd_distance_m(study.network.mas_mps, sbd_of(study)))
+    return plan.block_length_m or _mean_block_m(plan)
 
 
 def _mean_block_m(plan: SchemePlan) -> float:
@@ -130,11 +137,7 @@ def _search(study: Study, plans: list[SchemePlan], unimpeded: dict[str, dict[str
 
 def _result(study: Study, plan: SchemePlan, unimpeded_s: dict[str, float],
             search: HeadwaySearch) -> SchemeResult:
-    if plan.kind == "moving-block-worst-case":
-        separation_m = float(sbd_distance_m(study.network.mas_mps, sbd_of(study)))
-    else:
-        separation_m = plan.block_length_m or _mean_block_m(plan)
     probes = tuple(sorted(search.probes.values(), key=lambda p: p.headway_s))
-    return SchemeResult(plan, separation_m, unimpeded_s, probes, search.min_headway_s,
+    return SchemeResult(plan, separation_m(study, plan), unimpeded_s, probes, search.min_headway_s,
                         search.status, analytic_tph(study, plan))
 
