@@ -48,7 +48,7 @@ import bisect
 import math
 from collections.abc import Callable
 from dataclasses import dataclass, field, fields
-from typing import Any, overload
+from typing import Any, Protocol, overload
 
 import numpy as np
 import numpy.typing as npt
@@ -141,73 +141,130 @@ class SbdBreakdown:
         raise KeyError(letter)
 
 
+class PartInputs(Protocol):
+    """What a part function reads: Ieee1698Parameters, or the same names holding numpy arrays.
+
+    The statistical SBD (``capacity.statistical``) passes arrays of scenario values here, so
+    that one set of formulas serves the worst case and every statistical scenario.
+    """
+
+    @property
+    def overspeed_mps(self) -> Any: ...
+    @property
+    def reaction_time_s(self) -> Any: ...
+    @property
+    def runaway_accel_mps2(self) -> Any: ...
+    @property
+    def runaway_time_s(self) -> Any: ...
+    @property
+    def propulsion_removal_s(self) -> Any: ...
+    @property
+    def dead_time_s(self) -> Any: ...
+    @property
+    def build_up_s(self) -> Any: ...
+    @property
+    def build_up_fraction(self) -> Any: ...
+    @property
+    def brake_rate_mps2(self) -> Any: ...
+    @property
+    def overhang_m(self) -> Any: ...
+
+
 # Each part maps the speed it receives to (duration_s, speed_out_mps, distance_m).  The same
 # arithmetic serves floats (sbd_breakdown) and arrays (sbd_distance_m), so the two agree exactly.
-_PartFn = Callable[[Any, Ieee1698Parameters], tuple[Any, Any, Any]]
+PartFn = Callable[[Any, PartInputs], tuple[Any, Any, Any]]
 
 
-def _entry_speed(v: Any, p: Ieee1698Parameters) -> tuple[Any, Any, Any]:
+def _entry_speed(v: Any, p: PartInputs) -> tuple[Any, Any, Any]:
     """A: measured/authorised speed plus overspeed allowance, §3.2 "A"."""
     return 0.0 * v, v + p.overspeed_mps, 0.0 * v
 
 
-def _entry_point(v: Any, p: Ieee1698Parameters) -> tuple[Any, Any, Any]:
+def _entry_point(v: Any, p: PartInputs) -> tuple[Any, Any, Any]:
     """B: a fixed reference point along the track, §3.2 "B"."""
     return 0.0 * v, v, 0.0 * v
 
 
-def _reaction(v: Any, p: Ieee1698Parameters) -> tuple[Any, Any, Any]:
+def _reaction(v: Any, p: PartInputs) -> tuple[Any, Any, Any]:
     """C: free running at entry speed for t_R, eq (3) D_C = V_A t_R."""
     t = p.reaction_time_s
     return t + 0.0 * v, v, v * t
 
 
-def _runaway(v: Any, p: Ieee1698Parameters) -> tuple[Any, Any, Any]:
+def _runaway(v: Any, p: PartInputs) -> tuple[Any, Any, Any]:
     """D: uniform runaway acceleration a for T (no jerk limit), §3.2 "D"."""
     a, t = p.runaway_accel_mps2, p.runaway_time_s
     return t + 0.0 * v, v + a * t, v * t + 0.5 * a * t * t
 
 
-def _propulsion_removal(v: Any, p: Ieee1698Parameters) -> tuple[Any, Any, Any]:
+def _propulsion_removal(v: Any, p: PartInputs) -> tuple[Any, Any, Any]:
     """E: a(t) = a (1 - t/T), so v(t) = v0 + a t - a t^2/(2T) and d = v0 T + a T^2/3, §3.2 "E"."""
     a, t = p.runaway_accel_mps2, p.propulsion_removal_s
     return t + 0.0 * v, v + 0.5 * a * t, v * t + a * t * t / 3.0
 
 
-def _dead_time(v: Any, p: Ieee1698Parameters) -> tuple[Any, Any, Any]:
+def _dead_time(v: Any, p: PartInputs) -> tuple[Any, Any, Any]:
     """F: coasting at constant speed, §3.2 "F"."""
     t = p.dead_time_s
     return t + 0.0 * v, v, v * t
 
 
-def _build_up(v: Any, p: Ieee1698Parameters) -> tuple[Any, Any, Any]:
+def _build_up(v: Any, p: PartInputs) -> tuple[Any, Any, Any]:
     """G: constant deceleration at build_up_fraction of the full rate, stopping at 0, §3.2 "G"."""
     b = p.build_up_fraction * p.brake_rate_mps2
     t = np.minimum(p.build_up_s, v / b)
     return t, np.maximum(v - b * t, 0.0), v * t - 0.5 * b * t * t
 
 
-def _full_braking(v: Any, p: Ieee1698Parameters) -> tuple[Any, Any, Any]:
+def _full_braking(v: Any, p: PartInputs) -> tuple[Any, Any, Any]:
     """H+I: constant combined rate r to a stop, d = v^2 / (2 r), eq (4)."""
     r = p.brake_rate_mps2
     return v / r, 0.0 * v, v * v / (2.0 * r)
 
 
-def _overhang(v: Any, p: Ieee1698Parameters) -> tuple[Any, Any, Any]:
+def _overhang(v: Any, p: PartInputs) -> tuple[Any, Any, Any]:
     """J: vehicle overhang / location uncertainty, a fixed length, §3.2 "J"."""
     return 0.0 * v, v, p.overhang_m + 0.0 * v
 
 
-_PARTS: tuple[tuple[str, str, _PartFn], ...] = (
-    ("A", "entry speed", _entry_speed),
-    ("B", "entry point", _entry_point),
-    ("C", "reaction time (free running)", _reaction),
-    ("D", "runaway acceleration", _runaway),
-    ("E", "propulsion removal", _propulsion_removal),
-    ("F", "dead time", _dead_time),
-    ("G", "brake build-up", _build_up),
-    ("H+I", "full braking (minimum rate and safety factors)", _full_braking),
-    ("J", "vehicle overhang", _overhang),
+@dataclass(frozen=True, slots=True)
+class PartModel:
+    """One part's letter, name, formula and the parameters the formula reads."""
+
+    letter: str
+    name: str
+    fn: PartFn
+    reads: tuple[str, ...]
+
+
+#: The parts in the serial order of §3.2; each hands its exit speed to the next.
+PARTS: tuple[PartModel, ...] = (
+    PartModel("A", "entry speed", _entry_speed, ("overspeed_mps",)),
+    PartModel("B", "entry point", _entry_point, ()),
+    PartModel("C", "reaction time (free running)", _reaction, ("reaction_time_s",)),
+    PartModel(
+        "D", "runaway acceleration", _runaway, ("runaway_accel_mps2", "runaway_time_s")
+    ),
+    PartModel(
+        "E",
+        "propulsion removal",
+        _propulsion_removal,
+        ("runaway_accel_mps2", "propulsion_removal_s"),
+    ),
+    PartModel("F", "dead time", _dead_time, ("dead_time_s",)),
+    PartModel(
+        "G",
+        "brake build-up",
+        _build_up,
+        ("build_up_s", "build_up_fraction", "brake_rate_mps2"),
+    ),
+    PartModel(
+        "H+I",
+        "full braking (minimum rate and safety factors)",
+        _full_braking,
+        ("brake_rate_mps2",),
+    ),
+    PartModel("J", "vehicle overhang", _overhang, ("overhang_m",)),
 )
 
 
@@ -227,9 +284,11 @@ def sbd_breakdown(
         raise ValueError(f"speed_mps must be finite and >= 0, got {speed_mps!r}")
     parts = []
     v = float(speed_mps)
-    for letter, name, fn in _PARTS:
-        duration, v_out, distance = fn(v, params)
-        parts.append(SbdPart(letter, name, float(duration), v, float(v_out), float(distance)))
+    for part in PARTS:
+        duration, v_out, distance = part.fn(v, params)
+        parts.append(
+            SbdPart(part.letter, part.name, float(duration), v, float(v_out), float(distance))
+        )
         v = float(v_out)
     return SbdBreakdown(tuple(parts))
 
@@ -252,8 +311,8 @@ def sbd_distance_m(
     if not np.all(np.isfinite(v) & (v >= 0.0)):
         raise ValueError("speed_mps must be finite and >= 0")
     total = np.zeros_like(v)
-    for _letter, _name, fn in _PARTS:
-        _duration, v, distance = fn(v, params)
+    for part in PARTS:
+        _duration, v, distance = part.fn(v, params)
         total = total + distance
     return float(total) if total.ndim == 0 else total
 

@@ -77,11 +77,24 @@ class ServiceBrakingModel:
         return 0.0
 
 
+class SbdLookup(Protocol):
+    """A tabulated SBD: the worst-case SbdCurve or a statistical capacity.sbd_table.SbdTable."""
+
+    @property
+    def min_distance_m(self) -> float: ...
+
+    def permitted_speed_mps(self, distance_m: float) -> float: ...
+
+
 @dataclass(frozen=True, slots=True)
 class SbdSupervisionModel:
-    """Moving block: the worst-case SBD from the next step's speed must fit inside the MA."""
+    """Moving block: the SBD from the next step's speed must fit inside the MA.
 
-    curve: SbdCurve
+    ``curve`` is the worst-case IEEE 1698 SBD (:meth:`from_parameters`) or a statistical one
+    (capacity.sbd_table, whose reaction times already include the step).
+    """
+
+    curve: SbdLookup
     dt_s: float
 
     @classmethod

@@ -41,6 +41,24 @@ class RunTime:
 
 
 @dataclass(frozen=True, slots=True)
+class Approach:
+    """Consecutive steps in which a train's MA limited its speed (an approach to the MA).
+
+    ``min_margin_m`` is the smallest, over the approach, of MA - (front + v^2 / (2 a)), with
+    ``a`` the braking the ground truth allows between the tail and the MA (capacity.adhesion_field;
+    the brakes' capability without an adhesion field): where the train could still stop if it
+    braked now, measured against where it must.  Negative is an overrun.
+    """
+
+    train: str
+    direction: str
+    start_s: float
+    end_s: float
+    min_margin_m: float
+    speed_at_min_mps: float
+
+
+@dataclass(frozen=True, slots=True)
 class RunRecords:
     run_id: str
     scheme: str
@@ -50,6 +68,25 @@ class RunRecords:
     steps: int
     wall_s: float
     seed: int
+    approaches: tuple[Approach, ...] = ()
+    adhesion_limited_steps: int = 0  # steps a train braked at the adhesion limit, above its curve
+    observations: int = 0  # adhesion observations the trains' estimators took
+
+    @property
+    def overruns(self) -> int:
+        """Approaches whose margin went negative."""
+        return sum(1 for a in self.approaches if a.min_margin_m < 0.0)
+
+    @property
+    def min_margin_m(self) -> float:
+        """Smallest margin of any approach (inf without approaches)."""
+        return min((a.min_margin_m for a in self.approaches), default=math.inf)
+
+    def approach_frame(self) -> pd.DataFrame:
+        return pd.DataFrame(
+            [asdict(a) for a in self.approaches],
+            columns=[f for f in Approach.__dataclass_fields__],
+        )
 
     def run_time_frame(self) -> pd.DataFrame:
         rows = [asdict(r) | {"run_time_s": r.run_time_s} for r in self.run_times]
@@ -66,3 +103,4 @@ class RunRecords:
         folder.mkdir(parents=True, exist_ok=True)
         self.passage_frame().to_csv(folder / "passages.csv", index=False)
         self.run_time_frame().to_csv(folder / "run_times.csv", index=False)
+        self.approach_frame().to_csv(folder / "approaches.csv", index=False)

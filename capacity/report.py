@@ -13,7 +13,8 @@ from capacity.sweep import SchemeResult
 from capacity.units import m_to_ft, mps_to_mph
 
 SUMMARY_COLUMNS = ("scheme", "kind", "aspects", "separation_m", "separation_ft",
-                   "unimpeded_run_time_s", "min_headway_s", "tph", "tph_analytic", "status")
+                   "unimpeded_run_time_s", "min_headway_s", "tph", "tph_analytic", "status",
+                   "approaches", "overruns", "min_margin_m", "adhesion_limited_steps")
 
 
 def summary_frame(results: Sequence[SchemeResult]) -> pd.DataFrame:
@@ -29,6 +30,10 @@ def summary_frame(results: Sequence[SchemeResult]) -> pd.DataFrame:
         "tph": r.tph,
         "tph_analytic": r.tph_analytic,
         "status": r.status,
+        "approaches": r.safety.approaches,
+        "overruns": r.safety.overruns,
+        "min_margin_m": r.safety.min_margin_m,
+        "adhesion_limited_steps": r.safety.adhesion_limited_steps,
     } for r in results]
     frame = pd.DataFrame(rows, columns=list(SUMMARY_COLUMNS))
     return frame.astype({"aspects": "Int64"})
@@ -58,13 +63,14 @@ def sbd_frame(breakdown: SbdBreakdown) -> pd.DataFrame:
 
 
 def console_table(summary: pd.DataFrame) -> str:
-    header = (f"{'scheme':<28} {'block / SBD':>16} {'min headway':>12} {'TPH':>7} "
-              f"{'TPH Appendix C':>15}")
+    header = (f"{'scheme':<32} {'block / SBD':>16} {'min headway':>12} {'TPH':>7} "
+              f"{'TPH Appendix C':>15} {'overruns':>9} {'min margin':>11}")
     lines = [header, "-" * len(header)]
     for row in summary.itertuples():
         what = "block" if row.kind == "fixed-block" else "SBD"
-        lines.append(f"{row.scheme:<28} {what:>5} {row.separation_m:7.0f} m "
-                     f"{row.min_headway_s:10.0f} s {row.tph:7.2f} {row.tph_analytic:15.2f}"
+        lines.append(f"{row.scheme:<32} {what:>5} {row.separation_m:7.0f} m "
+                     f"{row.min_headway_s:10.0f} s {row.tph:7.2f} {row.tph_analytic:15.2f} "
+                     f"{row.overruns:9d} {row.min_margin_m:9.1f} m"
                      + ("" if row.status == "ok" else f"  ({row.status})"))
     return "\n".join(lines)
 

@@ -11,22 +11,75 @@ from __future__ import annotations
 
 import dataclasses
 from dataclasses import dataclass
+from pathlib import Path
+from typing import Final
 
+from capacity.adhesion import AdhesionEstimator
+from capacity.adhesion_field import AdhesionField, AdhesionZone, ContaminantSensor
+from capacity.adhesion_map import MapRules
+from capacity.errors import StudyError
 from capacity.ieee1698 import Ieee1698Parameters, sbd_distance_m
+from capacity.sbd_config import load_sbd_study
+from capacity.sbd_table import AdhesionTables, SbdTable, adhesion_tables, statistical_table
 from capacity.stock import BUILT_IN_STOCK, RollingStock
-from capacity.study import FixedBlockConfig, MovingBlockConfig, Study, scheme_label
+from capacity.study import (
+    AdhesionConfig,
+    AnySchemeConfig,
+    FixedBlockConfig,
+    MovingBlockAdhesionConfig,
+    MovingBlockConfig,
+    MovingBlockStatisticalConfig,
+    Study,
+    scheme_label,
+)
 from networks.build import default_corridor
 from networks.lrt import CorridorSpec
+
+#: vType maxSpeed and the top of every SBD table, as a multiple of the MAS: only the
+#: controller limits the speed.
+MAX_SPEED_FACTOR: Final = 1.5
+
+#: The estimator's prior coefficients (dry, water, grease): conservative for the contaminant
+#: channels, so that rail a train has never observed wet counts as poor, not as dry.
+ESTIMATOR_PRIOR: Final = (0.15, 0.05, 0.03)
+
+MOVING_BLOCK_KINDS: Final = (
+    "moving-block-worst-case",
+    "moving-block-statistical",
+    "moving-block-adhesion",
+)
 
 
 @dataclass(frozen=True, slots=True)
 class SchemePlan:
-    kind: str  # "fixed-block" | "moving-block-worst-case"
+    """A scheme with everything its runs need: blocks, margin, precomputed SBD tables."""
+
+    kind: str  # one of capacity.study.SCHEME_TYPES
     label: str
     aspects: int = 3
     block_length_m: float | None = None
     signal_positions_m: tuple[float, ...] | None = None
     margin_m: float = 0.0
+    sbd_table: SbdTable | None = None  # moving-block-statistical
+    adhesion_tables: AdhesionTables | None = None  # moving-block-adhesion
+    map_rules: MapRules | None = None  # moving-block-adhesion
+    rain_start_s: float | None = None  # moving-block-adhesion: overrides the study's rain
+    target_probability: float | None = None
+
+
+@dataclass(frozen=True, slots=True)
+class AdhesionSetup:
+    """The ground truth a run's trains brake on, and how they sense it.
+
+    ``field`` positions are metres from the first station along the line; each direction's
+    track has the same zones at the same line positions.
+    """
+
+    field: AdhesionField
+    sensor: ContaminantSensor
+    estimator: AdhesionEstimator
+    observation_noise_sd: float
+    observe_accel_mps2: float
 
 
 @dataclass(frozen=True, slots=True)
@@ -49,6 +102,7 @@ class RunSpec:
     step_length_s: float
     seed: int
     speed_tolerance_mps: float = 0.05
+    adhesion: AdhesionSetup | None = None
 
 
 def corridor_of(study: Study) -> CorridorSpec:
@@ -84,11 +138,15 @@ def sbd_of(study: Study) -> Ieee1698Parameters:
 
 
 def scheme_plan(
-    config: FixedBlockConfig | MovingBlockConfig, sbd: Ieee1698Parameters, mas_mps: float
+    config: AnySchemeConfig, sbd: Ieee1698Parameters, mas_mps: float, step_length_s: float = 1.0,
+    stock: RollingStock | None = None,
 ) -> SchemePlan:
+    """Resolve a scheme's configuration; the moving-block SBD tables are computed here."""
     label = scheme_label(config)
     if isinstance(config, MovingBlockConfig):
         return SchemePlan(config.type, label, margin_m=config.margin_m)
+    if isinstance(config, MovingBlockStatisticalConfig | MovingBlockAdhesionConfig):
+        return _statistical_plan(config, mas_mps * MAX_SPEED_FACTOR, step_length_s, stock)
     block_m = config.block_length_m
     if block_m is None and config.signal_positions_m is None:
         block_m = float(sbd_distance_m(mas_mps, sbd)) / max(config.aspects - 2, 1)
@@ -98,6 +156,52 @@ def scheme_plan(
         aspects=config.aspects,
         block_length_m=block_m,
         signal_positions_m=config.signal_positions_m,
+    )
+
+
+def _statistical_plan(
+    config: MovingBlockStatisticalConfig | MovingBlockAdhesionConfig,
+    max_speed_mps: float,
+    step_length_s: float,
+    stock: RollingStock | None,
+) -> SchemePlan:
+    sbd_study = load_sbd_study(Path(config.sbd_config))
+    model, target = sbd_study.model, sbd_study.target_probability
+    common = {"margin_m": config.margin_m, "target_probability": target}
+    if isinstance(config, MovingBlockStatisticalConfig):
+        table = statistical_table(model, target, max_speed_mps, step_length_s)
+        return SchemePlan(config.type, scheme_label(config), sbd_table=table, **common)
+    if model.adhesion is None:
+        raise StudyError(config.sbd_config, "distributions.braking",
+                         "moving-block-adhesion needs an adhesion braking table")
+    if stock is not None:
+        capped = dataclasses.replace(model.adhesion, max_decel_mps2=stock.emergency_decel_mps2)
+        model = dataclasses.replace(model, adhesion=capped)
+    return SchemePlan(
+        config.type,
+        scheme_label(config),
+        adhesion_tables=adhesion_tables(model, target, max_speed_mps, step_length_s),
+        map_rules=MapRules(config.segment_m, config.confirmations),
+        rain_start_s=config.rain_start_s,
+        **common,
+    )
+
+
+def adhesion_setup(config: AdhesionConfig | None, plan: SchemePlan) -> AdhesionSetup | None:
+    """The run's adhesion world: the study's [adhesion], the plan's rain; None if neither."""
+    if config is None and plan.kind != "moving-block-adhesion":
+        return None
+    c = config or AdhesionConfig()
+    rain_s = c.rain_start_s if plan.rain_start_s is None else plan.rain_start_s
+    zones = tuple(AdhesionZone(z.start_m, z.end_m, z.kind, z.level) for z in c.zones)
+    field = AdhesionField(zones, rain_s, c.rain_ramp_s, c.rain_level, c.mu_dry, c.mu_water,
+                          c.mu_grease)
+    return AdhesionSetup(
+        field,
+        ContaminantSensor(c.sensor_noise_sd, c.quantisation_bits),
+        AdhesionEstimator(c.forgetting_factor, initial_coefficients=ESTIMATOR_PRIOR),
+        c.observation_noise_sd,
+        c.observe_accel_mps2,
     )
 
 
@@ -137,4 +241,5 @@ def run_spec(
         step_length_s=sim.step_length_s,
         seed=sim.seed,
         speed_tolerance_mps=sim.speed_tolerance_mps,
+        adhesion=adhesion_setup(study.adhesion, scheme),
     )

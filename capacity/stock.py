@@ -18,6 +18,9 @@ LRV_TRAIN_LENGTH_FT = 800.0  # 001 Appendix C: "the train length is assumed to b
 LRV_AXLES_PER_CAR = 6  # an articulated six-axle LRV; only the mass depends on it
 LRV_CAR_LENGTH_FT = 90.0
 SERVICE_BRAKE_MPHPS = 0.88  # 001 §3.2 parts H+I
+# Emergency braking with magnetic track brakes (an assumption: the dissertation gives none);
+# above the 4.1 mphps that dry rail allows (001 §7.1), so adhesion, not the brakes, limits it.
+EMERGENCY_BRAKE_MPHPS = 4.5
 
 
 @dataclass(frozen=True, slots=True)
@@ -51,7 +54,7 @@ def lrv(length_m: float | None = None, service_decel_mps2: float | None = None) 
         length_m=train_length_m,
         max_accel_mps2=mphps_to_mps2(LRV_MAX_ACCEL_MPHPS),
         service_decel_mps2=service,
-        emergency_decel_mps2=max(service, mphps_to_mps2(3.0)),
+        emergency_decel_mps2=max(service, mphps_to_mps2(EMERGENCY_BRAKE_MPHPS)),
         mass_kg=lb_to_kg(LRV_AXLE_LOAD_LB) * LRV_AXLES_PER_CAR * n_cars,
     )
 

@@ -104,7 +104,72 @@ class MovingBlockConfig(_Strict):
     margin_m: NonNegativeFloat = 0.0
 
 
-SchemeConfig = Annotated[FixedBlockConfig | MovingBlockConfig, Field(discriminator="type")]
+class MovingBlockStatisticalConfig(_Strict):
+    """Moving block whose SBD is the exceedance SBD of an SBD CONFIG file (``capacity sbd``)."""
+
+    type: Literal["moving-block-statistical"]
+    label: str | None = None
+    margin_m: NonNegativeFloat = 0.0
+    sbd_config: str = "sbd/thurston_table2.toml"  # relative to the study file
+
+
+class MovingBlockAdhesionConfig(_Strict):
+    """Moving block on estimated adhesion: parts H+I from the adhesion map ahead (ch. 6-7)."""
+
+    type: Literal["moving-block-adhesion"]
+    label: str | None = None
+    margin_m: NonNegativeFloat = 0.0
+    sbd_config: str = "sbd/thurston_table5.toml"  # relative to the study file
+    confirmations: Annotated[int, Field(ge=1)] = 2
+    segment_m: PositiveFloat = 50.0
+    rain_start_s: NonNegativeFloat | None = None  # overrides [adhesion] rain_start_s
+
+
+SCHEME_TYPES = (
+    "fixed-block",
+    "moving-block-worst-case",
+    "moving-block-statistical",
+    "moving-block-adhesion",
+)
+AnySchemeConfig = (
+    FixedBlockConfig
+    | MovingBlockConfig
+    | MovingBlockStatisticalConfig
+    | MovingBlockAdhesionConfig
+)
+SchemeConfig = Annotated[AnySchemeConfig, Field(discriminator="type")]
+
+
+class AdhesionZoneConfig(_Strict):
+    """A low-adhesion film on the rail, metres from the first station along the line."""
+
+    start_m: NonNegativeFloat
+    end_m: PositiveFloat
+    kind: Literal["lubricated", "leaf"]
+    level: Annotated[float, Field(ge=0, le=1)] = 1.0
+
+    @model_validator(mode="after")
+    def _ordered(self) -> AdhesionZoneConfig:
+        if self.end_m <= self.start_m:
+            raise ValueError("end_m must be greater than start_m")
+        return self
+
+
+class AdhesionConfig(_Strict):
+    """The ground-truth adhesion of the line and the trains' sensing (capacity.adhesion_field)."""
+
+    zones: tuple[AdhesionZoneConfig, ...] = ()
+    rain_start_s: NonNegativeFloat | None = None
+    rain_ramp_s: PositiveFloat = 300.0
+    rain_level: Annotated[float, Field(ge=0, le=1)] = 1.0
+    mu_dry: Annotated[float, Field(gt=0, lt=1)] = 0.20
+    mu_water: Annotated[float, Field(gt=0, lt=1)] = 0.09
+    mu_grease: Annotated[float, Field(gt=0, lt=1)] = 0.05
+    sensor_noise_sd: NonNegativeFloat = 0.02
+    quantisation_bits: Annotated[int, Field(ge=1, le=24)] = 8
+    observation_noise_sd: NonNegativeFloat = 0.005
+    observe_accel_mps2: PositiveFloat = 0.3
+    forgetting_factor: Annotated[float, Field(gt=0, le=1)] = 0.98
 
 
 class SweepConfig(_Strict):
@@ -142,12 +207,13 @@ class Study(_Strict):
     sbd: SbdConfig = SbdConfig()
     timetable: TimetableConfig = TimetableConfig()
     schemes: Annotated[tuple[SchemeConfig, ...], Field(min_length=1)]
+    adhesion: AdhesionConfig | None = None
     sweep: SweepConfig = SweepConfig()
     simulation: SimulationConfig = SimulationConfig()
     outputs: OutputConfig = OutputConfig()
 
 
-def scheme_label(scheme: FixedBlockConfig | MovingBlockConfig) -> str:
+def scheme_label(scheme: AnySchemeConfig) -> str:
     return scheme.label or scheme.type
 
 
@@ -156,17 +222,17 @@ def _field_path(loc: tuple[int | str, ...]) -> str:
     for item in loc:
         if isinstance(item, int):
             parts.append(f"[{item}]")
-        elif item not in ("fixed-block", "moving-block-worst-case") or not parts:
+        elif item not in SCHEME_TYPES or not parts:
             parts.append(("." if parts else "") + item)
     return "".join(parts)
 
 
-def _described(err: ErrorDetails) -> tuple[str, str]:
+def described_error(err: ErrorDetails) -> tuple[str, str]:
     """Field path and problem, with the offending value for unknown names."""
     field, problem = _field_path(err["loc"]), err["msg"].removeprefix("Value error, ")
     if err["type"] == "union_tag_invalid":
         return f"{field}.type", f"unknown scheme type {err['input'].get('type')!r}; " + (
-            "expected one of 'fixed-block', 'moving-block-worst-case'")
+            "expected one of " + ", ".join(repr(t) for t in SCHEME_TYPES))
     if err["type"] == "literal_error":
         return field, f"unknown value {err['input']!r}; {problem[0].lower()}{problem[1:]}"
     return field, problem
@@ -186,9 +252,20 @@ def load_study(path: Path) -> Study:
         study = Study.model_validate(raw)
     except ValidationError as exc:
         err = exc.errors()[0]
-        raise StudyError(str(path), *_described(err)) from None
+        raise StudyError(str(path), *described_error(err)) from None
     _check_labels(path, study)
-    return study
+    return _with_resolved_paths(path, study)
+
+
+def _with_resolved_paths(path: Path, study: Study) -> Study:
+    """SBD CONFIG files named relative to the study file, made absolute."""
+    schemes = tuple(
+        s.model_copy(update={"sbd_config": str((path.parent / s.sbd_config).resolve())})
+        if isinstance(s, MovingBlockStatisticalConfig | MovingBlockAdhesionConfig)
+        else s
+        for s in study.schemes
+    )
+    return study.model_copy(update={"schemes": schemes})
 
 
 def _check_labels(path: Path, study: Study) -> None:

@@ -8,6 +8,7 @@ imports ``traci_control.simulation`` when it starts.
 
 from __future__ import annotations
 
+import math
 import multiprocessing
 import os
 from collections.abc import Callable
@@ -19,21 +20,46 @@ from capacity.analytic import appendix_c_tph
 from capacity.headway import HeadwaySearch, Probe, judge
 from capacity.ieee1698 import sbd_distance_m
 from capacity.records import RunRecords
-from capacity.runspec import RunSpec, SchemePlan, run_spec, sbd_of, scheme_plan, stock_of
-from capacity.study import Study
+from capacity.runspec import (
+    MOVING_BLOCK_KINDS,
+    RunSpec,
+    SchemePlan,
+    run_spec,
+    sbd_of,
+    scheme_plan,
+    stock_of,
+)
+from capacity.study import AdhesionConfig, Study
 
 Progress = Callable[[str], None]
+
+
+@dataclass(slots=True)
+class SafetyTally:
+    """Safety measured over every run of a scheme (capacity.records.Approach)."""
+
+    approaches: int = 0
+    overruns: int = 0
+    min_margin_m: float = math.inf
+    adhesion_limited_steps: int = 0
+
+    def add(self, records: RunRecords) -> None:
+        self.approaches += len(records.approaches)
+        self.overruns += records.overruns
+        self.min_margin_m = min(self.min_margin_m, records.min_margin_m)
+        self.adhesion_limited_steps += records.adhesion_limited_steps
 
 
 @dataclass(frozen=True, slots=True)
 class SchemeResult:
     plan: SchemePlan
-    separation_m: float  # block length (fixed block) or worst-case SBD at MAS (moving block)
+    separation_m: float  # block length (fixed block) or SBD at MAS (moving block)
     unimpeded_s: dict[str, float]
     probes: tuple[Probe, ...]
     min_headway_s: float
     status: str
     tph_analytic: float
+    safety: SafetyTally
 
     @property
     def tph(self) -> float:
@@ -56,7 +82,7 @@ def analytic_tph(study: Study, plan: SchemePlan) -> float:
     mas_mps = study.network.mas_mps
     stock = stock_of(study)
     d_b = separation_m(study, plan)
-    if plan.kind == "moving-block-worst-case":
+    if plan.kind in MOVING_BLOCK_KINDS:
         d_b += plan.margin_m
     else:
         d_b += mas_mps**2 / (2.0 * stock.service_decel_mps2)
@@ -64,9 +90,19 @@ def analytic_tph(study: Study, plan: SchemePlan) -> float:
 
 
 def separation_m(study: Study, plan: SchemePlan) -> float:
-    """Worst-case SBD at the MAS (moving block) or the (mean) block length (fixed block)."""
+    """SBD at the MAS (moving block) or the (mean) block length (fixed block).
+
+    The statistical and adhesion SBDs are their on-board tables' values at the MAS, the
+    adhesion one on dry rail (the study's dry adhesion).
+    """
+    mas_mps = study.network.mas_mps
+    if plan.sbd_table is not None:
+        return plan.sbd_table.distance_at_m(mas_mps)
+    if plan.adhesion_tables is not None:
+        mu_dry = study.adhesion.mu_dry if study.adhesion else AdhesionConfig().mu_dry
+        return plan.adhesion_tables.for_mu(mu_dry).distance_at_m(mas_mps)
     if plan.kind == "moving-block-worst-case":
-        return float(sbd_distance_m(study.network.mas_mps, sbd_of(study)))
+        return float(sbd_distance_m(mas_mps, sbd_of(study)))
     return plan.block_length_m or _mean_block_m(plan)
 
 
@@ -77,7 +113,8 @@ def _mean_block_m(plan: SchemePlan) -> float:
 
 def plans_of(study: Study) -> list[SchemePlan]:
     sbd = sbd_of(study)
-    return [scheme_plan(s, sbd, study.network.mas_mps) for s in study.schemes]
+    mas, dt, stock = study.network.mas_mps, study.simulation.step_length_s, stock_of(study)
+    return [scheme_plan(s, sbd, mas, dt, stock) for s in study.schemes]
 
 
 def run_study(study: Study, runs_dir: Path, progress: Progress = print) -> list[SchemeResult]:
@@ -85,14 +122,16 @@ def run_study(study: Study, runs_dir: Path, progress: Progress = print) -> list[
     plans = plans_of(study)
     jobs = study.simulation.jobs or os.cpu_count() or 1
     context = multiprocessing.get_context("spawn")
+    safety = {p.label: SafetyTally() for p in plans}
     with ProcessPoolExecutor(max_workers=jobs, mp_context=context) as pool:
-        unimpeded = _unimpeded(study, plans, pool, runs_dir)
-        searches = _search(study, plans, unimpeded, pool, runs_dir, progress)
-    return [_result(study, p, unimpeded[p.label], searches[p.label]) for p in plans]
+        unimpeded = _unimpeded(study, plans, pool, runs_dir, safety)
+        searches = _search(study, plans, unimpeded, pool, runs_dir, progress, safety)
+    return [_result(study, p, unimpeded[p.label], searches[p.label], safety[p.label])
+            for p in plans]
 
 
 def _unimpeded(study: Study, plans: list[SchemePlan], pool: ProcessPoolExecutor,
-               runs_dir: Path) -> dict[str, dict[str, float]]:
+               runs_dir: Path, safety: dict[str, SafetyTally]) -> dict[str, dict[str, float]]:
     """Run time of a lone train per direction under each scheme."""
     headway_s = study.sweep.coarse_headways_s[-1]
     futures = {p.label: pool.submit(_simulate, run_spec(study, p, headway_s, n_trains=1))
@@ -100,6 +139,7 @@ def _unimpeded(study: Study, plans: list[SchemePlan], pool: ProcessPoolExecutor,
     result = {}
     for label, future in futures.items():
         records = future.result()
+        safety[label].add(records)
         records.write_csv(runs_dir / label / "unimpeded")
         frame = records.run_time_frame()
         result[label] = dict(zip(frame["direction"], frame["run_time_s"], strict=True))
@@ -108,7 +148,7 @@ def _unimpeded(study: Study, plans: list[SchemePlan], pool: ProcessPoolExecutor,
 
 def _search(study: Study, plans: list[SchemePlan], unimpeded: dict[str, dict[str, float]],
             pool: ProcessPoolExecutor, runs_dir: Path, progress: Progress,
-            ) -> dict[str, HeadwaySearch]:
+            safety: dict[str, SafetyTally]) -> dict[str, HeadwaySearch]:
     sweep = study.sweep
     searches = {p.label: HeadwaySearch(sweep.coarse_headways_s, sweep.resolution_s)
                 for p in plans}
@@ -127,6 +167,7 @@ def _search(study: Study, plans: list[SchemePlan], unimpeded: dict[str, dict[str
         for future in done:
             label, h = running.pop(future)
             records = future.result()
+            safety[label].add(records)
             records.write_csv(runs_dir / label / f"headway-{h:g}s")
             probe = judge(h, records.run_time_frame(), unimpeded[label], sweep.tolerance)
             searches[label].record(probe)
@@ -136,8 +177,8 @@ def _search(study: Study, plans: list[SchemePlan], unimpeded: dict[str, dict[str
 
 
 def _result(study: Study, plan: SchemePlan, unimpeded_s: dict[str, float],
-            search: HeadwaySearch) -> SchemeResult:
+            search: HeadwaySearch, safety: SafetyTally) -> SchemeResult:
     probes = tuple(sorted(search.probes.values(), key=lambda p: p.headway_s))
     return SchemeResult(plan, separation_m(study, plan), unimpeded_s, probes, search.min_headway_s,
-                        search.status, analytic_tph(study, plan))
+                        search.status, analytic_tph(study, plan), safety)
 

@@ -19,10 +19,17 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from capacity.errors import SafetyViolation
-from capacity.onboard import AuthorityModel, ServiceBrakingModel, line_speed_mps
-from capacity.records import Passage, RunTime
+from capacity.onboard import (
+    AuthorityModel,
+    SbdSupervisionModel,
+    ServiceBrakingModel,
+    line_speed_mps,
+)
+from capacity.records import Approach, Passage, RunTime
+from capacity.sbd_table import AdhesionTables
 from capacity.track import TrackDatabase
 from traci_control import sumo_api
+from traci_control.adhesion_loop import AdhesionLoop
 from traci_control.schemes import SignallingScheme
 from traci_control.trains import (
     Event,
@@ -49,7 +56,10 @@ class ControlledTrain:
     speed_mps: float = 0.0
     ma_m: float = math.inf
     permitted_mps: float = math.inf
+    decel_cap_mps2: float = math.inf
     events: list[Event] = field(default_factory=list)
+    approach: list[float] | None = None  # [start_s, end_s, min_margin_m, speed_at_min_mps]
+    approaches: list[Approach] = field(default_factory=list)
 
 
 @dataclass(frozen=True, slots=True)
@@ -59,6 +69,7 @@ class ControlRules:
     dwell_s: float
     stopping: bool
     speed_tolerance_mps: float
+    max_decel_mps2: float  # the brakes' capability (the vType decel)
 
 
 class Controller:
@@ -68,11 +79,16 @@ class Controller:
         scheme: Mapping[str, SignallingScheme],
         authority: AuthorityModel,
         rules: ControlRules,
+        adhesion: AdhesionLoop | None = None,
+        adhesion_tables: AdhesionTables | None = None,
     ) -> None:
         self._tracks = tracks
         self._scheme = scheme
         self._authority = authority
         self._rules = rules
+        self._adhesion = adhesion
+        self._adhesion_tables = adhesion_tables
+        self.adhesion_limited_steps = 0
         self._station = ServiceBrakingModel(rules.service_decel_mps2, rules.dt_s)
         self._stops = {d: tuple(s.stop_pos_m for s in t.stations) for d, t in tracks.items()}
         self._trains: dict[str, ControlledTrain] = {}
@@ -97,7 +113,16 @@ class Controller:
         )
 
     def retire(self, vehicle_id: str) -> None:
-        self.finished.append(self._trains.pop(vehicle_id))
+        train = self._trains.pop(vehicle_id)
+        _close_approach(train)
+        if self._adhesion is not None:
+            self._adhesion.forget(vehicle_id)
+        self.finished.append(train)
+
+    @property
+    def adhesion_observations(self) -> int:
+        """Adhesion observations the trains' estimators took so far."""
+        return 0 if self._adhesion is None else self._adhesion.observations
 
     @property
     def active(self) -> int:
@@ -144,10 +169,20 @@ class Controller:
                 f"is beyond its movement authority {train.ma_m:.2f} m"
             )
         if speed_mps > train.permitted_mps + self._rules.speed_tolerance_mps:
+            if self._braking_at_limit(train, speed_mps):
+                self.adhesion_limited_steps += 1
+                return
             raise SafetyViolation(
                 f"t={time_s:.1f} s: {train.vehicle_id} at {speed_mps:.3f} m/s "
                 f"exceeds its permitted speed {train.permitted_mps:.3f} m/s"
             )
+
+    def _braking_at_limit(self, train: ControlledTrain, speed_mps: float) -> bool:
+        """Over its curve because the rail would not let it brake harder (adhesion runs only)."""
+        if self._adhesion is None:
+            return False
+        achieved_mps2 = (train.speed_mps - speed_mps) / self._rules.dt_s
+        return achieved_mps2 >= train.decel_cap_mps2 - 1e-3
 
     def _drive(
         self,
@@ -159,6 +194,11 @@ class Controller:
         time_s: float,
     ) -> None:
         rules, stops = self._rules, self._stops[train.direction]
+        if self._adhesion is not None:
+            accel_mps2 = (speed_mps - train.speed_mps) / rules.dt_s
+            train.decel_cap_mps2 = self._adhesion.sense(
+                train.vehicle_id, train.direction, front_m, tail_m, accel_mps2, time_s
+            )
         train.front_m, train.speed_mps = front_m, speed_mps
         train.state, events = advance(
             train.state,
@@ -171,24 +211,68 @@ class Controller:
             rules.dwell_s,
         )
         train.events.extend(events)
-        permitted = self._permitted_mps(train, front_m, tail_m, ma_m)
+        permitted, ma_binding = self._permitted_mps(train, front_m, tail_m, ma_m)
         train.ma_m, train.permitted_mps = ma_m, permitted
+        self._track_approach(train, ma_binding, front_m, tail_m, speed_mps, ma_m, time_s)
         sumo_api.set_speed(train.vehicle_id, permitted)
 
     def _permitted_mps(
         self, train: ControlledTrain, front_m: float, tail_m: float, ma_m: float
-    ) -> float:
+    ) -> tuple[float, bool]:
+        """The permitted speed, and whether the MA is what limits it."""
         if train.state.phase is Phase.DWELLING:
-            return 0.0
+            return 0.0, False
         rules = self._rules
         track = self._tracks[train.direction]
         speed = line_speed_mps(track, front_m, tail_m, rules.service_decel_mps2, rules.dt_s)
-        if ma_m < math.inf:
-            speed = min(speed, self._authority.permitted_speed_mps(ma_m - front_m))
         stop_m = stop_target_m(train.state, self._stops[train.direction], rules.stopping)
         if stop_m is not None:
             speed = min(speed, self._station.permitted_speed_mps(stop_m - front_m))
-        return speed
+        if ma_m == math.inf:
+            return speed, False
+        ma_speed = self._authority_for(train, tail_m, ma_m).permitted_speed_mps(ma_m - front_m)
+        return min(speed, ma_speed), ma_speed < speed
+
+    def _authority_for(self, train: ControlledTrain, tail_m: float, ma_m: float) -> AuthorityModel:
+        """The on-board model; the adhesion scheme's depends on the mapped adhesion ahead."""
+        if self._adhesion_tables is None or self._adhesion is None:
+            return self._authority
+        mu = self._adhesion.sbd_mu(train.vehicle_id, train.direction, tail_m, ma_m)
+        return SbdSupervisionModel(self._adhesion_tables.for_mu(mu), self._rules.dt_s)
+
+    def _track_approach(
+        self,
+        train: ControlledTrain,
+        binding: bool,
+        front_m: float,
+        tail_m: float,
+        speed_mps: float,
+        ma_m: float,
+        time_s: float,
+    ) -> None:
+        """Open, extend or close the train's current MA approach and its safety margin."""
+        if not binding:
+            _close_approach(train)
+            return
+        if self._adhesion is None:
+            decel = self._rules.max_decel_mps2
+        else:
+            decel = self._adhesion.true_decel_mps2(train.direction, tail_m, ma_m, time_s)
+        margin_m = ma_m - front_m - speed_mps * speed_mps / (2.0 * decel)
+        if train.approach is None:
+            train.approach = [time_s, time_s, margin_m, speed_mps]
+        train.approach[1] = time_s
+        if margin_m < train.approach[2]:
+            train.approach[2:] = [margin_m, speed_mps]
+
+
+def _close_approach(train: ControlledTrain) -> None:
+    if train.approach is not None:
+        start_s, end_s, margin_m, speed_mps = train.approach
+        train.approaches.append(
+            Approach(train.vehicle_id, train.direction, start_s, end_s, margin_m, speed_mps)
+        )
+        train.approach = None
 
 
 def passages_of(train: ControlledTrain, track: TrackDatabase) -> list[Passage]:

@@ -13,22 +13,22 @@ from contextlib import contextmanager
 from dataclasses import dataclass
 from pathlib import Path
 
+import numpy as np
+
 from capacity.errors import SafetyViolation
 from capacity.onboard import AuthorityModel, SbdSupervisionModel, ServiceBrakingModel
 from capacity.records import RunRecords
-from capacity.runspec import RunSpec, SchemePlan
+from capacity.runspec import MAX_SPEED_FACTOR, MOVING_BLOCK_KINDS, RunSpec, SchemePlan
 from capacity.track import TrackDatabase
 from networks.build import BuiltNetwork, build_network
 from networks.trackdb import track_database
 from traci_control import sumo_api
+from traci_control.adhesion_loop import AdhesionLoop
 from traci_control.controller import Controller, ControlRules, passages_of, run_time_of
 from traci_control.routes import TRAIN_TYPE_ID, write_route_file
 from traci_control.schemes import FixedBlock, MovingBlock, SignallingScheme
 
 SLOWEST_RUN_FACTOR = 4.0  # a run longer than this times the free run time is a deadlock
-MAX_SPEED_FACTOR = (
-    1.5  # vType maxSpeed and SBD table top, above the MAS: only the controller limits
-)
 
 
 @dataclass(frozen=True, slots=True)
@@ -52,7 +52,7 @@ def timetable(spec: RunSpec) -> list[Departure]:
 
 def make_scheme(plan: SchemePlan, track: TrackDatabase) -> SignallingScheme:
     """The scheme of a plan; fixed-block boundaries are the network's signals + route end."""
-    if plan.kind == "moving-block-worst-case":
+    if plan.kind in MOVING_BLOCK_KINDS:
         return MovingBlock(plan.margin_m)
     if not track.signal_positions_m:
         raise ValueError(f"{plan.label}: the network of direction {track.direction} has no signals")
@@ -60,7 +60,13 @@ def make_scheme(plan: SchemePlan, track: TrackDatabase) -> SignallingScheme:
 
 
 def make_authority(spec: RunSpec) -> AuthorityModel:
-    if spec.scheme.kind == "moving-block-worst-case":
+    """The on-board model; the adhesion scheme's dry-rail table stands in until it looks up."""
+    plan = spec.scheme
+    if plan.sbd_table is not None:
+        return SbdSupervisionModel(plan.sbd_table, spec.step_length_s)
+    if plan.adhesion_tables is not None:
+        return SbdSupervisionModel(plan.adhesion_tables.tables[0], spec.step_length_s)
+    if plan.kind == "moving-block-worst-case":
         return SbdSupervisionModel.from_parameters(
             spec.sbd, spec.corridor.mas_mps * MAX_SPEED_FACTOR, spec.step_length_s
         )
@@ -174,10 +180,17 @@ def _controller(
         dwell_s=spec.timetable.dwell_s,
         stopping=spec.timetable.stop_at_stations,
         speed_tolerance_mps=spec.speed_tolerance_mps,
+        max_decel_mps2=spec.stock.emergency_decel_mps2,
     )
     if schemes is None:
         schemes = {d: make_scheme(spec.scheme, t) for d, t in tracks.items()}
-    return Controller(tracks, schemes, make_authority(spec), rules)
+    adhesion = None
+    if spec.adhesion is not None:
+        rng = np.random.default_rng(spec.seed)
+        adhesion = AdhesionLoop(spec.adhesion, tracks, spec.stock.emergency_decel_mps2,
+                                spec.scheme.map_rules, rng)
+    return Controller(tracks, schemes, make_authority(spec), rules, adhesion,
+                      spec.scheme.adhesion_tables)
 
 
 def _check_collisions(time_s: float) -> None:
@@ -215,4 +228,7 @@ def _records(
         steps=steps,
         wall_s=wall_s,
         seed=spec.seed,
+        approaches=tuple(a for t in trains for a in t.approaches),
+        adhesion_limited_steps=controller.adhesion_limited_steps,
+        observations=controller.adhesion_observations,
     )

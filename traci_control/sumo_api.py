@@ -125,6 +125,11 @@ def set_speed(vehicle_id: str, speed_mps: float) -> None:
     libsumo.vehicle.setSpeed(vehicle_id, speed_mps)
 
 
+def set_decel(vehicle_id: str, decel_mps2: float) -> None:
+    """The train's braking cap (the vType decel of this vehicle only)."""
+    libsumo.vehicle.setDecel(vehicle_id, decel_mps2)
+
+
 def departed_ids() -> tuple[str, ...]:
     return tuple(libsumo.simulation.getDepartedIDList())
 

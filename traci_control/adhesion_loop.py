@@ -1,0 +1,139 @@
+"""Adhesion in a live run: the ground truth the trains brake on, and what they know of it.
+
+Every step, for every train (001_0580496f3dee73eb.txt §6.5-6.7, Figure 17):
+
+1. **truth**: SUMO's braking of the train is capped at the true adhesion under it -- the lowest
+   mu between its tail and front times g, and never above the brakes' capability (vType decel,
+   set with ``sumo_api.set_decel``);
+2. **sensing**: the contaminant sensor reads the channels under the front with noise; while the
+   train brakes or accelerates hard (|a| >= ``observe_accel_mps2``) the wheel-slip protection
+   also sees the true adhesion, with noise, and the train's RLS estimator is updated;
+3. **reporting**: the estimator's value for the rail just covered goes to its direction's
+   shared map (capacity.adhesion_map), which the trains behind brake on.
+
+A train's SBD uses the lowest of the map between its tail and its MA and its own latest
+estimate (what its sensor reads under it now).  The maps start from the true adhesion at the
+start of the run, as earlier service would have confirmed it (an assumption: a capacity study
+measures service in progress, not the first trains of the day).
+
+Line positions: the field's zones are metres from the first station along the line; the down
+track's route runs the other way, so its positions are mirrored over the line length.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping
+
+import numpy as np
+
+from capacity.adhesion import RlsState
+from capacity.adhesion_map import AdhesionMap, MapRules
+from capacity.runspec import AdhesionSetup
+from capacity.track import TrackDatabase
+from capacity.units import G_MPS2
+from traci_control import sumo_api
+
+
+class _LinePositions:
+    """Route position of one direction -> line position (metres from the first station)."""
+
+    def __init__(self, track: TrackDatabase, line_length_m: float, mirrored: bool) -> None:
+        self._origin_m = track.stations[0].stop_pos_m
+        self._line_length_m = line_length_m
+        self._mirrored = mirrored
+
+    def interval(self, start_m: float, end_m: float) -> tuple[float, float]:
+        """Line interval covered by the route interval [start_m, end_m]."""
+        a, b = start_m - self._origin_m, end_m - self._origin_m
+        if self._mirrored:
+            a, b = self._line_length_m - b, self._line_length_m - a
+        return a, b
+
+    def point(self, pos_m: float) -> float:
+        return self.interval(pos_m, pos_m)[0]
+
+
+class AdhesionLoop:
+    """Truth, per-train estimators and the shared maps of one run."""
+
+    def __init__(
+        self,
+        setup: AdhesionSetup,
+        tracks: Mapping[str, TrackDatabase],
+        max_decel_mps2: float,
+        rules: MapRules | None,
+        rng: np.random.Generator,
+    ) -> None:
+        self._setup = setup
+        self._max_decel_mps2 = max_decel_mps2
+        self._rng = rng
+        first = next(iter(tracks.values()))
+        line_m = first.stations[-1].stop_pos_m - first.stations[0].stop_pos_m
+        self._line = {
+            d: _LinePositions(t, line_m, mirrored=(d == "down")) for d, t in tracks.items()
+        }
+        self.maps = {d: self._seeded_map(d, t, rules) for d, t in tracks.items()} if rules else {}
+        self._states: dict[str, RlsState] = {}
+        self._own_mu: dict[str, float] = {}
+        self._reported_to: dict[str, float] = {}
+        self._decel_set: dict[str, float] = {}
+        self.observations = 0
+
+    def _seeded_map(self, direction: str, track: TrackDatabase, rules: MapRules) -> AdhesionMap:
+        """A map holding the true adhesion at time 0 in the middle of each segment."""
+        empty = AdhesionMap(track.length_m, rules)
+        line_m = np.array([self._line[direction].point(x) for x in empty.segment_centres_m()])
+        return AdhesionMap(track.length_m, rules, self._setup.field.mu(line_m, 0.0))
+
+    def true_decel_mps2(
+        self, direction: str, start_m: float, end_m: float, time_s: float
+    ) -> float:
+        """Braking the rail allows over a route interval: lowest true mu times g, capped."""
+        a, b = self._line[direction].interval(start_m, max(end_m, start_m))
+        mu = self._setup.field.min_mu(a, b, time_s)
+        return min(mu * G_MPS2, self._max_decel_mps2)
+
+    def sense(
+        self,
+        train_id: str,
+        direction: str,
+        front_m: float,
+        tail_m: float,
+        accel_mps2: float,
+        time_s: float,
+    ) -> float:
+        """One step of truth, sensing, estimation and reporting; the braking cap it set."""
+        decel = self.true_decel_mps2(direction, tail_m, front_m, time_s)
+        if not abs(decel - self._decel_set.get(train_id, math.nan)) <= 1e-9:
+            sumo_api.set_decel(train_id, decel)
+            self._decel_set[train_id] = decel
+        if not self.maps:
+            return decel
+        setup = self._setup
+        line_pos = self._line[direction].point(front_m)
+        truth = setup.field.channels(np.array([line_pos]), time_s)[0]
+        reading = setup.sensor.read(truth[None, :], self._rng)[0]
+        state = self._states.get(train_id) or setup.estimator.initial_state()
+        if abs(accel_mps2) >= setup.observe_accel_mps2:
+            mu_obs = float(truth @ setup.field.coefficients)
+            mu_obs += float(self._rng.normal(0.0, setup.observation_noise_sd))
+            state = setup.estimator.update(state, reading, mu_obs)
+            self.observations += 1
+        self._states[train_id] = state
+        start_m = self._reported_to.get(train_id, front_m)
+        estimate = setup.estimator.estimate(state, reading)
+        self._own_mu[train_id] = estimate
+        self.maps[direction].report(train_id, min(start_m, front_m), front_m, estimate)
+        self._reported_to[train_id] = front_m
+        return decel
+
+    def sbd_mu(self, train_id: str, direction: str, tail_m: float, ma_m: float) -> float:
+        """Lowest of the map from the train's tail to its MA (Figure 18) and its own estimate."""
+        mapped = self.maps[direction].min_mu(tail_m, max(ma_m, tail_m))
+        return min(mapped, self._own_mu.get(train_id, mapped))
+
+    def forget(self, train_id: str) -> None:
+        """Drop a train that has left the network."""
+        for table in (self._states, self._reported_to, self._decel_set, self._own_mu):
+            table.pop(train_id, None)
