@@ -175,6 +175,21 @@ class AdhesionField:
         """True adhesion (n,), eq (10): mu = sum_j c_j x_j."""
         return self.channels(position_m, time_s) @ self.coefficients
 
+    def channels_at(self, position_m: float, time_s: float) -> tuple[float, float, float]:
+        """channels() for one position, in plain floats (the simulation's per-step path)."""
+        water = float(self.water_level(time_s)[0]) if self.rain_start_s is not None else 0.0
+        grease = max((z.level for z in self.zones if z.start_m <= position_m < z.end_m),
+                     default=0.0)
+        total = water + grease
+        if total > 1.0:
+            water, grease = water / total, grease / total
+        return min(max(1.0 - water - grease, 0.0), 1.0), water, grease
+
+    def mu_at(self, position_m: float, time_s: float) -> float:
+        """mu() for one position, in plain floats."""
+        dry, water, grease = self.channels_at(position_m, time_s)
+        return self.mu_dry * dry + self.mu_water * water + self.mu_grease * grease
+
     def min_mu(self, start_m: float, end_m: float, time_s: float) -> float:
         """Lowest true adhesion over ``[start_m, end_m]`` at time_s.
 
@@ -183,9 +198,8 @@ class AdhesionField:
         """
         if not (math.isfinite(start_m) and math.isfinite(end_m) and start_m <= end_m):
             raise ValueError(f"need finite start_m <= end_m, got {start_m!r}, {end_m!r}")
-        inside = self._boundaries_m[(self._boundaries_m > start_m) & (self._boundaries_m < end_m)]
-        points = np.concatenate(([start_m, end_m], inside))
-        return float(self.mu(points, time_s).min())
+        inside = [b for b in self._boundaries_m.tolist() if start_m < b < end_m]
+        return min(self.mu_at(x, time_s) for x in [start_m, end_m, *inside])
 
 
 @dataclass(frozen=True, slots=True)

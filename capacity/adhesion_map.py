@@ -11,7 +11,8 @@ value per track segment of one direction:
 * a report *below* the current value is adopted at once (worse adhesion is believed first);
 * a report *above* it is adopted only when ``confirmations`` successive trains have reported
   higher values, and then as the lowest of those reports (ch. 2.1: better conditions must be
-  confirmed).  A train counts once however often it reports the same segment.
+  confirmed).  A train counts once however often it reports the same segment; every report
+  since the last change counts towards the lowest.
 
 The map is a plain mutable object owned by the controller (one per direction); it has no SUMO
 dependency.
@@ -67,13 +68,14 @@ class AdhesionMap:
             if initial_mu.shape != (n,):
                 raise ValueError(f"initial_mu needs one value per segment ({n})")
             self.mu = np.array(initial_mu, dtype=np.float64)
-        self._pending_count = np.zeros(n, dtype=np.int64)
-        self._pending_min = np.full(n, math.inf)
-        self._last_reporter: list[str | None] = [None] * n
+        self._pending_min = [math.inf] * n
+        self._pending_trains: list[set[str]] = [set() for _ in range(n)]
 
     def _segments(self, start_m: float, end_m: float) -> range:
-        lo = int(np.clip(start_m // self.rules.segment_m, 0, self.mu.size - 1))
-        hi = int(np.clip(end_m // self.rules.segment_m, 0, self.mu.size - 1))
+        """Segments a route interval touches, clipped to the line (empty if reversed)."""
+        last = self.mu.size - 1
+        lo = min(max(int(start_m // self.rules.segment_m), 0), last)
+        hi = min(max(int(end_m // self.rules.segment_m), 0), last)
         return range(lo, hi + 1)
 
     def report(self, train_id: str, start_m: float, end_m: float, mu: float) -> None:
@@ -82,18 +84,16 @@ class AdhesionMap:
             if mu < self.mu[s]:
                 self.mu[s] = mu
                 self._clear(s)
-            elif mu > self.mu[s] and self._last_reporter[s] != train_id:
-                self._last_reporter[s] = train_id
-                self._pending_count[s] += 1
+            elif mu > self.mu[s]:
+                self._pending_trains[s].add(train_id)
                 self._pending_min[s] = min(self._pending_min[s], mu)
-                if self._pending_count[s] >= self.rules.confirmations:
+                if len(self._pending_trains[s]) >= self.rules.confirmations:
                     self.mu[s] = self._pending_min[s]
                     self._clear(s)
 
     def _clear(self, s: int) -> None:
-        self._pending_count[s] = 0
         self._pending_min[s] = math.inf
-        self._last_reporter[s] = None
+        self._pending_trains[s] = set()
 
     def segment_centres_m(self) -> FloatArray:
         """Route position of the middle of every segment."""

@@ -214,8 +214,7 @@ def _sbd(config: Path, as_json: bool, plot: Path | None) -> int:
 
 
 def _write_plot(config: Path, plot: Path, study: SbdStudy, result: SbdResult) -> None:
-    table = result.table if result.table is not None and (
-        len(result.table) <= SCENARIOS_IN_JSON) else None
+    table = result.table if len(result.table or ()) <= SCENARIOS_IN_JSON else None
     chart = OverrunChart(
         title=f"{study.name}: probability of overrun vs SBD (after Thurston Figure 27)",
         distribution=result.grid.distribution(),
@@ -347,7 +346,8 @@ def _sbd_json(config: Path, study: SbdStudy, r: SbdResult) -> dict[str, Any]:
         "worst_case_ft": _ft(worst_m),
         "worst_case_parts_ft": {p.letter: _ft(p.distance_m) for p in r.worst_case.parts},
         "target_probability": study.target_probability,
-        "safety": _safety_json(study),
+        "safety": {"source": "safety.target_probability"} if study.safety is None
+        else {"source": "safety.operations", **dataclasses.asdict(study.safety)},
         "n_scenarios": study.model.n_combinations,
         "enumerated": r.table is not None,
         "sbd_paper_ft": None if r.paper_m is None else _ft(r.paper_m),
@@ -364,13 +364,6 @@ def _sbd_json(config: Path, study: SbdStudy, r: SbdResult) -> dict[str, Any]:
     if r.table is not None and len(r.table) <= SCENARIOS_IN_JSON:
         out["scenarios"] = _scenarios_json(study, r.table)
     return out
-
-
-def _safety_json(study: SbdStudy) -> dict[str, Any]:
-    s = study.safety
-    if s is None:
-        return {"source": "safety.target_probability"}
-    return {"source": "safety.operations", **dataclasses.asdict(s)}
 
 
 def _factors_json(study: SbdStudy) -> list[dict[str, Any]]:

@@ -189,6 +189,8 @@ class GridConfig(_Strict):
 
 
 class SbdFile(_Strict):
+    """The whole CONFIG file; only [safety] is required."""
+
     name: str | None = None  # default: the file's stem
     description: str = ""
     parts: PartsConfig = PartsConfig()
@@ -266,10 +268,19 @@ def _validated(path: Path, raw: dict[str, Any]) -> SbdFile:
     try:
         return SbdFile.model_validate(raw)
     except ValidationError as exc:
-        err = exc.errors()[0]
-        untagged: ErrorDetails = {**err, "loc": tuple(
-            item for item in err["loc"] if item not in _UNION_TAGS)}
-        raise StudyError(str(path), *described_error(untagged)) from None
+        raise StudyError(str(path), *_described(exc.errors()[0])) from None
+
+
+def _described(err: ErrorDetails) -> tuple[str, str]:
+    """Key path and problem in the CONFIG's words: lists, [value, probability] entries."""
+    loc = tuple(item for item in err["loc"] if item not in _UNION_TAGS)
+    if err["type"] == "missing" and len(loc) >= 2 and isinstance(loc[-1], int):
+        loc = loc[:-1]  # [value] without its probability: name the entry
+    if err["type"] in ("missing", "too_long") and loc and isinstance(loc[-1], int):
+        field, _problem = described_error({**err, "loc": loc})
+        return field, "each entry must be [value, probability]"
+    field, problem = described_error({**err, "loc": loc})
+    return field, problem.replace("Tuple should", "List should")
 
 
 #: [parts] key -> (Ieee1698Parameters field, conversion to SI).
@@ -314,33 +325,17 @@ def _target(path: Path, safety: SafetyConfig) -> tuple[float, SafetyTarget | Non
     return target.target_probability, target
 
 
-#: [distributions] key -> (factor, conversion of its values to SI).  entry_speed_mph and
-#: runaway need the MAS and the worst-case runaway rate, see _factors.
-_DISTRIBUTED: Final[dict[str, tuple[str, Callable[[float], float]]]] = {
-    "reaction_s": ("reaction_time_s", float),
-    "runaway_mphps": ("runaway_accel_mps2", mphps_to_mps2),
-    "runaway_s": ("runaway_time_s", float),
-    "propulsion_removal_s": ("propulsion_removal_s", float),
-    "dead_time_s": ("dead_time_s", float),
-    "brake_build_up_s": ("build_up_s", float),
-    "brake_rate_mphps": ("brake_rate_mps2", mphps_to_mps2),
-    "overhang_ft": ("overhang_m", ft_to_m),
-}
+#: [distributions] key -> (factor, conversion of its values to SI): the [parts] keys but two.
+#: entry_speed_mph and runaway need the MAS and the worst-case runaway rate, see _factors.
+_DISTRIBUTED: Final = {k: v for k, v in _PART_FIELDS.items()
+                       if k not in ("overspeed_mph", "brake_build_up_fraction")}
 
 
 #: Factors in the order of Table 2's and Table 5's columns (and of the parts, A to J): the
 #: stated probabilities are multiplied in this order, as the paper does.
 _PAPER_ORDER: Final = (
-    "overspeed_mps",
-    "reaction_time_s",
-    "runaway_accel_mps2",
-    "runaway_time_s",
-    "propulsion_removal_s",
-    "dead_time_s",
-    "build_up_s",
-    "brake_rate_mps2",
-    "mu",
-    "offset_m",
+    "overspeed_mps", "reaction_time_s", "runaway_accel_mps2", "runaway_time_s",
+    "propulsion_removal_s", "dead_time_s", "build_up_s", "brake_rate_mps2", "mu", "offset_m",
     "overhang_m",
 )
 

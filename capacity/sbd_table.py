@@ -26,7 +26,7 @@ from typing import Final
 import numpy as np
 import numpy.typing as npt
 
-from capacity.exceedance import Grid, exceedance_sbd_m
+from capacity.exceedance import Grid, split_distribution
 from capacity.statistical import Factor, StatisticalSbdModel, exceedance_curve_m
 
 FloatArray = npt.NDArray[np.float64]
@@ -50,7 +50,7 @@ class SbdTable:
     def __post_init__(self) -> None:
         if len(self.speeds_mps) < 2 or len(self.distances_m) != len(self.speeds_mps):
             raise ValueError("an SBD table needs >= 2 speeds and one distance per speed")
-        if self.speeds_mps[0] != 0.0 or any(np.diff(self.speeds_mps) <= 0.0):
+        if self.speeds_mps[0] != 0.0 or not all(np.diff(self.speeds_mps) > 0.0):
             raise ValueError("table speeds must start at 0 and increase")
         if any(np.diff(self.distances_m) < 0.0) or not all(map(math.isfinite, self.distances_m)):
             raise ValueError("table distances must be finite and non-decreasing")
@@ -97,7 +97,8 @@ def sbd_curve_m(
         return exceedance_curve_m(model, speeds_mps, target_probability)
     grid = Grid()
     return np.array(
-        [exceedance_sbd_m(model, float(v), target_probability, grid).upper_m for v in speeds_mps]
+        [split_distribution(model, float(v), grid, "up").sbd_m(target_probability)
+         for v in speeds_mps]
     )
 
 
@@ -123,11 +124,13 @@ class AdhesionTables:
     def __post_init__(self) -> None:
         if len(self.mu_grid) != len(self.tables) or not self.mu_grid:
             raise ValueError("one table per adhesion value is needed")
-        if any(np.diff(self.mu_grid) <= 0.0):
-            raise ValueError("the adhesion grid must increase")
+        if not (self.mu_grid[0] > 0.0 and all(np.diff(self.mu_grid) > 0.0)):
+            raise ValueError("the adhesion grid must be positive and must increase")
 
     def for_mu(self, mu: float) -> SbdTable:
-        """The table of the largest grid adhesion <= mu (the lowest one below the grid)."""
+        """The table of the largest grid adhesion <= mu (the lowest one below the grid or NaN)."""
+        if math.isnan(mu):
+            return self.tables[0]
         k = bisect.bisect_right(self.mu_grid, mu) - 1
         return self.tables[max(k, 0)]
 

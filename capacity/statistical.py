@@ -342,9 +342,11 @@ def _part_distances(
 def paper_sbd_m(table: ScenarioTable, target_probability: float) -> float | None:
     """The dissertation's SBD: the longest scenario whose stated probability <= target (§5.3).
 
-    None when no scenario is that rare (the distributions never reach the target).
+    None when no scenario is that rare (the distributions never reach the target).  "At or
+    below" allows for float rounding (1e-9 relative): eq (8)'s 1/(832,200 * 2403.27) and Table
+    2's 0.05 * 0.1 * 1e-7 are the same 5.0e-10 but differ in the last bit.
     """
-    red = table.probability <= target_probability
+    red = table.probability <= target_probability * (1.0 + 1e-9)
     return float(table.total_m[red].max()) if red.any() else None
 
 

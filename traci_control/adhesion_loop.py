@@ -112,7 +112,7 @@ class AdhesionLoop:
             return decel
         setup = self._setup
         line_pos = self._line[direction].point(front_m)
-        truth = setup.field.channels(np.array([line_pos]), time_s)[0]
+        truth = np.array(setup.field.channels_at(line_pos, time_s))
         reading = setup.sensor.read(truth[None, :], self._rng)[0]
         state = self._states.get(train_id) or setup.estimator.initial_state()
         if abs(accel_mps2) >= setup.observe_accel_mps2:
