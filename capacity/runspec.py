@@ -41,7 +41,7 @@ MAX_SPEED_FACTOR: Final = 1.5
 
 #: The estimator's prior coefficients (dry, water, grease): conservative for the contaminant
 #: channels, so that rail a train has never observed wet counts as poor, not as dry.
-ESTIMATOR_PRIOR: Final = (0.15, 0.05, 0.03)
+ESTIMATOR_PRIOR: Final = (0.15, 0.04, 0.03)
 
 MOVING_BLOCK_KINDS: Final = (
     "moving-block-worst-case",

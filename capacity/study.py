@@ -160,7 +160,7 @@ class AdhesionConfig(_Strict):
 
     zones: tuple[AdhesionZoneConfig, ...] = ()
     rain_start_s: NonNegativeFloat | None = None
-    rain_ramp_s: PositiveFloat = 300.0
+    rain_ramp_s: NonNegativeFloat = 300.0  # 0: a step
     rain_level: Annotated[float, Field(ge=0, le=1)] = 1.0
     mu_dry: Annotated[float, Field(gt=0, lt=1)] = 0.20
     mu_water: Annotated[float, Field(gt=0, lt=1)] = 0.09

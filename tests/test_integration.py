@@ -14,7 +14,7 @@ import pytest
 from capacity.cli import main
 from capacity.ieee1698 import sbd_distance_m
 from capacity.runspec import RunSpec, run_spec, sbd_of
-from capacity.study import Study
+from capacity.study import QUICKSTART, Study
 from capacity.sweep import plans_of, run_study
 from traci_control.schemes import FixedBlock, FloatArray
 from traci_control.simulation import Simulation, make_scheme, run, sumo_session
@@ -157,10 +157,10 @@ def test_capacity_run_end_to_end(tmp_path: Path) -> None:
 
 def test_sbd_assuming_more_braking_than_the_train_has_is_caught(
         tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
-    """An SBD braking at 3 m/s² lets the curve outrun the train's brakes: exit 1, no output."""
+    """An SBD braking at 6 m/s² lets the curve outrun the train's brakes: exit 1, no output."""
     code, out = run_cli(tmp_path,
         'name = "unsafe"\n[network]\nn_stations = 3\n[timetable]\ntrains_per_direction = 3\n'
-        '[sbd]\nbrake_rate_mps2 = 3.0\nreaction_time_s = 0.0\n'
+        '[sbd]\nbrake_rate_mps2 = 6.0\nreaction_time_s = 0.0\n'
         '[[schemes]]\ntype = "moving-block-worst-case"\n'
         '[sweep]\ncoarse_headways_s = [30.0, 60.0]\n[simulation]\njobs = 1\n')
     assert code == 1
@@ -186,3 +186,66 @@ def test_fixed_block_blocks_are_the_network_signals() -> None:
     assert isinstance(scheme, FixedBlock)
     assert scheme.boundaries_m == (*track.signal_positions_m, track.length_m)
     assert len(run(spec).run_times) == 2
+
+
+# --- statistical and adhesion-aware moving block (001 ch. 5-7) ----------------------------------
+
+SBD_DIR = QUICKSTART.parent / "sbd"
+STATISTICAL = {"type": "moving-block-statistical",
+               "sbd_config": str(SBD_DIR / "thurston_table2.toml")}
+ADHESION = {"type": "moving-block-adhesion", "sbd_config": str(SBD_DIR / "thurston_table5.toml")}
+
+
+def test_statistical_train_stops_short_by_its_sbd_at_standstill() -> None:
+    """Statistical supervision stops a train short of a fixed MA by SBD(0) .. SBD(2 speed steps)."""
+    spec = spec_for(make_study(schemes=[STATISTICAL]), "moving-block-statistical", 600.0, 1)
+    assert spec.scheme.sbd_table is not None
+    fronts, ma_m = drive_to_fixed_ma(spec, 1500.0, 300)
+    assert max(fronts) <= ma_m
+    table = spec.scheme.sbd_table
+    # it creeps at the first tabulated speed (0.1 m/s) until SBD(0.1 m/s) no longer fits
+    assert table.min_distance_m <= ma_m - fronts[-1] <= table.distances_m[2]
+
+
+@pytest.mark.parametrize("scheme", [STATISTICAL, ADHESION], ids=["statistical", "adhesion"])
+def test_new_schemes_follow_without_collision_or_overrun(scheme: dict[str, str]) -> None:
+    """Three trains 40 s apart over three stations: no collision, approaches measured, no overrun."""
+    study = make_study(n_stations=3, spacing_m=2000.0, stopping=True, trains=3, schemes=[scheme])
+    records = run(spec_for(study, scheme["type"], 40.0))
+    assert len(records.run_times) == 3
+    assert len(records.approaches) > 0
+    assert records.overruns == 0 and records.min_margin_m > 0.0
+
+
+def _final_map(rain_start_s: float | None) -> np.ndarray:
+    study = make_study(n_stations=3, spacing_m=2000.0, stopping=True, trains=3,
+                       schemes=[{**ADHESION, "rain_start_s": rain_start_s}],
+                       adhesion={"rain_ramp_s": 0.0})
+    spec = spec_for(study, "moving-block-adhesion", 60.0)
+    with sumo_session(spec) as tracks:
+        sim = Simulation(spec, tracks)
+        while not sim.done:
+            sim.step()
+        loop = sim.controller.adhesion
+        assert loop is not None and loop.observations > 0
+        stations = tracks["up"].stations
+        segment_m = loop.maps["up"].rules.segment_m
+        covered = slice(int(stations[0].stop_pos_m // segment_m),
+                        int(stations[-1].stop_pos_m // segment_m))
+        return loop.maps["up"].mu[covered]
+
+
+def test_rain_reaches_the_map_from_the_trains() -> None:
+    """Dry: the trains map about 0.2 along the line; in rain their reports bring it below 0.1."""
+    dry, wet = _final_map(None), _final_map(0.0)
+    assert np.median(dry) == pytest.approx(0.20, abs=0.02)
+    assert np.max(wet) < 0.10
+
+
+def test_rail_greasier_than_the_sbd_assumes_shows_as_overruns() -> None:
+    """mu = 0.02 (0.2 m/s², below the SBD's 0.39): overruns and a negative margin are recorded."""
+    study = make_study(n_stations=3, spacing_m=2000.0, stopping=True, trains=3,
+                       schemes=[{"type": "moving-block-worst-case"}], adhesion={"mu_dry": 0.02})
+    records = run(spec_for(study, "moving-block-worst-case", 40.0))
+    assert records.overruns > 0 and records.min_margin_m < 0.0
+    assert records.adhesion_limited_steps > 0

@@ -10,7 +10,9 @@ from capacity.errors import StudyError
 from capacity.study import (
     QUICKSTART,
     FixedBlockConfig,
+    MovingBlockAdhesionConfig,
     MovingBlockConfig,
+    MovingBlockStatisticalConfig,
     Study,
     load_study,
     scheme_label,
@@ -35,10 +37,21 @@ def test_quickstart_validates() -> None:
     """studies/quickstart.toml loads with the values it states."""
     study = load_study(QUICKSTART)
     assert study.name == "quickstart"
-    assert [scheme_label(s) for s in study.schemes] == ["fixed-block", "moving-block-worst-case"]
-    fixed, moving = study.schemes
+    assert [scheme_label(s) for s in study.schemes] == [
+        "fixed-block",
+        "moving-block-worst-case",
+        "moving-block-statistical",
+        "moving-block-adhesion",
+        "moving-block-adhesion-rain",
+    ]
+    fixed, moving, statistical, dry, rain = study.schemes
     assert isinstance(fixed, FixedBlockConfig) and fixed.aspects == 3
     assert isinstance(moving, MovingBlockConfig) and moving.margin_m == 0.0
+    assert isinstance(statistical, MovingBlockStatisticalConfig)
+    assert Path(statistical.sbd_config) == QUICKSTART.parent / "sbd" / "thurston_table2.toml"
+    assert isinstance(dry, MovingBlockAdhesionConfig) and dry.rain_start_s is None
+    assert isinstance(rain, MovingBlockAdhesionConfig) and rain.rain_start_s == 0.0
+    assert study.adhesion is not None and len(study.adhesion.zones) == 3
     # the line and train of its comments (001 Appendix C, §3.2)
     assert study.network.n_stations == 16
     assert study.network.station_spacing_m == 1609.344  # 1 mile

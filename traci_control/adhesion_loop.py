@@ -7,7 +7,8 @@ Every step, for every train (001_0580496f3dee73eb.txt §6.5-6.7, Figure 17):
    set with ``sumo_api.set_decel``);
 2. **sensing**: the contaminant sensor reads the channels under the front with noise; while the
    train brakes or accelerates hard (|a| >= ``observe_accel_mps2``) the wheel-slip protection
-   also sees the true adhesion, with noise, and the train's RLS estimator is updated;
+   also sees the true adhesion, with noise (once per ``OBSERVATION_SPACING_M`` of travel), and
+   the train's RLS estimator is updated (the sensor is read every ``SENSE_SPACING_M``);
 3. **reporting**: the estimator's value for the rail just covered goes to its direction's
    shared map (capacity.adhesion_map), which the trains behind brake on.
 
@@ -24,6 +25,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Mapping
+from typing import Any, Final
 
 import numpy as np
 
@@ -33,6 +35,15 @@ from capacity.runspec import AdhesionSetup
 from capacity.track import TrackDatabase
 from capacity.units import G_MPS2
 from traci_control import sumo_api
+
+
+#: Hard braking or traction yields an adhesion observation at most once per this much travel
+#: (one wheel-slip-protection reading per event; §6.6 had one every 3,300 ft on average).
+OBSERVATION_SPACING_M: Final = 25.0
+#: The contaminant sensor is read (and the map reported to) every this much travel, and at
+#: least this often while the train stands.
+SENSE_SPACING_M: Final = 10.0
+SENSE_INTERVAL_S: Final = 10.0
 
 
 class _LinePositions:
@@ -76,6 +87,8 @@ class AdhesionLoop:
         self.maps = {d: self._seeded_map(d, t, rules) for d, t in tracks.items()} if rules else {}
         self._states: dict[str, RlsState] = {}
         self._own_mu: dict[str, float] = {}
+        self._observed_at: dict[str, float] = {}
+        self._last_read: dict[str, tuple[float, float]] = {}
         self._reported_to: dict[str, float] = {}
         self._decel_set: dict[str, float] = {}
         self.observations = 0
@@ -108,14 +121,22 @@ class AdhesionLoop:
         if not abs(decel - self._decel_set.get(train_id, math.nan)) <= 1e-9:
             sumo_api.set_decel(train_id, decel)
             self._decel_set[train_id] = decel
-        if not self.maps:
-            return decel
+        last_m, last_s = self._last_read.get(train_id, (-math.inf, -math.inf))
+        moved = abs(front_m - last_m) >= SENSE_SPACING_M or time_s - last_s >= SENSE_INTERVAL_S
+        if self.maps and moved:
+            self._last_read[train_id] = (front_m, time_s)
+            self._sense_and_report(train_id, direction, front_m, accel_mps2, time_s)
+        return decel
+
+    def _sense_and_report(
+        self, train_id: str, direction: str, front_m: float, accel_mps2: float, time_s: float
+    ) -> None:
+        """Read the channels under the front, maybe observe mu, estimate, report to the map."""
         setup = self._setup
-        line_pos = self._line[direction].point(front_m)
-        truth = np.array(setup.field.channels_at(line_pos, time_s))
+        truth = np.array(setup.field.channels_at(self._line[direction].point(front_m), time_s))
         reading = setup.sensor.read(truth[None, :], self._rng)[0]
         state = self._states.get(train_id) or setup.estimator.initial_state()
-        if abs(accel_mps2) >= setup.observe_accel_mps2:
+        if abs(accel_mps2) >= setup.observe_accel_mps2 and self._due(train_id, front_m):
             mu_obs = float(truth @ setup.field.coefficients)
             mu_obs += float(self._rng.normal(0.0, setup.observation_noise_sd))
             state = setup.estimator.update(state, reading, mu_obs)
@@ -126,7 +147,14 @@ class AdhesionLoop:
         self._own_mu[train_id] = estimate
         self.maps[direction].report(train_id, min(start_m, front_m), front_m, estimate)
         self._reported_to[train_id] = front_m
-        return decel
+
+    def _due(self, train_id: str, front_m: float) -> bool:
+        """One observation per OBSERVATION_SPACING_M of travel while braking or accelerating."""
+        last_m = self._observed_at.get(train_id, -math.inf)
+        if abs(front_m - last_m) < OBSERVATION_SPACING_M:
+            return False
+        self._observed_at[train_id] = front_m
+        return True
 
     def sbd_mu(self, train_id: str, direction: str, tail_m: float, ma_m: float) -> float:
         """Lowest of the map from the train's tail to its MA (Figure 18) and its own estimate."""
@@ -135,5 +163,9 @@ class AdhesionLoop:
 
     def forget(self, train_id: str) -> None:
         """Drop a train that has left the network."""
-        for table in (self._states, self._reported_to, self._decel_set, self._own_mu):
+        tables: tuple[dict[str, Any], ...] = (
+            self._states, self._reported_to, self._decel_set, self._own_mu, self._observed_at,
+            self._last_read,
+        )
+        for table in tables:
             table.pop(train_id, None)

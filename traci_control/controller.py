@@ -120,6 +120,11 @@ class Controller:
         self.finished.append(train)
 
     @property
+    def adhesion(self) -> AdhesionLoop | None:
+        """The run's live adhesion (truth, estimators, maps), if it models adhesion."""
+        return self._adhesion
+
+    @property
     def adhesion_observations(self) -> int:
         """Adhesion observations the trains' estimators took so far."""
         return 0 if self._adhesion is None else self._adhesion.observations
