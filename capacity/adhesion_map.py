@@ -97,7 +97,9 @@ class AdhesionMap:
 
     def segment_centres_m(self) -> FloatArray:
         """Route position of the middle of every segment."""
-        return (np.arange(self.mu.size) + 0.5) * self.rules.segment_m
+        index = np.arange(self.mu.size, dtype=np.float64)
+        centres: FloatArray = (index + 0.5) * self.rules.segment_m
+        return centres
 
     def min_mu(self, start_m: float, end_m: float) -> float:
         """Lowest mapped adhesion over the track from start_m to end_m."""

@@ -7,6 +7,7 @@ trains queue and run times climb.
 
 from __future__ import annotations
 
+import textwrap
 from collections.abc import Sequence
 from pathlib import Path
 
@@ -32,6 +33,11 @@ def headway_chart(results: Sequence[SchemeResult], tolerance: float, path: Path,
     return path
 
 
+def _wrapped(label: str) -> str:
+    """A scheme label broken at its hyphens into lines of about 14 characters."""
+    return "\n".join(textwrap.wrap(label.replace("-", "- "), 14)).replace("- ", "-")
+
+
 def _tph_bars(ax: Axes, results: Sequence[SchemeResult]) -> None:
     labels = [r.plan.label for r in results]
     x = range(len(results))
@@ -43,7 +49,7 @@ def _tph_bars(ax: Axes, results: Sequence[SchemeResult]) -> None:
         ax.annotate(f"{r.tph:.1f} TPH\n{r.min_headway_s:.0f} s", (bar.get_x() + 0.3,
                     bar.get_height()), ha="center", va="bottom", fontsize=9,
                     xytext=(0, 3), textcoords="offset points")
-    ax.set_xticks(list(x), labels)
+    ax.set_xticks(list(x), [_wrapped(label) for label in labels], fontsize=8)
     ax.set_ylabel("trains per hour per direction (TPH)")
     ax.set_title("Capacity per signalling scheme")
     ax.set_ylim(0, 1.25 * max(max(r.tph, r.tph_analytic) for r in results))

@@ -65,7 +65,8 @@ class DistanceDistribution:
     @property
     def distances_m(self) -> FloatArray:
         """Upper edge of each bin."""
-        return np.arange(self.pmf.size) * self.step_m
+        distances: FloatArray = np.arange(self.pmf.size, dtype=np.float64) * self.step_m
+        return distances
 
     def exceedance(self) -> FloatArray:
         """P(SBD > distances_m[k]) for every bin."""
@@ -105,7 +106,9 @@ def exceedance_sbd_m(
     True
     """
     if not MIN_TARGET <= target_probability < 1.0:
-        raise ValueError(f"target_probability must be in [{MIN_TARGET}, 1), got {target_probability}")
+        raise ValueError(
+            f"target_probability must be in [{MIN_TARGET}, 1), got {target_probability}"
+        )
     upper = split_distribution(model, speed_mps, grid, "up")
     lower = split_distribution(model, speed_mps, grid, "down")
     return ExceedanceResult(
@@ -263,8 +266,11 @@ class _State:
         src_p = self.pmf[src_rows, src_bins]
         target = (row_of[src_rows] * n_bins + (src_bins[:, None] + bins[src_rows])).ravel()
         weights = (src_p[:, None] * masses[None, :]).ravel()
-        out = np.bincount(target, weights=weights, minlength=n_rows * n_bins)
-        return _State(cells * step, out.reshape(n_rows, n_bins), self.grid, self.rounding)
+        out: FloatArray = np.bincount(target, weights=weights, minlength=n_rows * n_bins).astype(
+            np.float64
+        )
+        speeds: FloatArray = cells.astype(np.float64) * step
+        return _State(speeds, out.reshape(n_rows, n_bins), self.grid, self.rounding)
 
 
 def _levels(factors: list[Factor]) -> tuple[dict[str, FloatArray], FloatArray]:

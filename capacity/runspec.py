@@ -25,7 +25,6 @@ from capacity.stock import BUILT_IN_STOCK, RollingStock
 from capacity.study import (
     AdhesionConfig,
     AnySchemeConfig,
-    FixedBlockConfig,
     MovingBlockAdhesionConfig,
     MovingBlockConfig,
     MovingBlockStatisticalConfig,
@@ -167,10 +166,11 @@ def _statistical_plan(
 ) -> SchemePlan:
     sbd_study = load_sbd_study(Path(config.sbd_config))
     model, target = sbd_study.model, sbd_study.target_probability
-    common = {"margin_m": config.margin_m, "target_probability": target}
+    label = scheme_label(config)
     if isinstance(config, MovingBlockStatisticalConfig):
         table = statistical_table(model, target, max_speed_mps, step_length_s)
-        return SchemePlan(config.type, scheme_label(config), sbd_table=table, **common)
+        return SchemePlan(config.type, label, margin_m=config.margin_m, sbd_table=table,
+                          target_probability=target)
     if model.adhesion is None:
         raise StudyError(config.sbd_config, "distributions.braking",
                          "moving-block-adhesion needs an adhesion braking table")
@@ -179,11 +179,12 @@ def _statistical_plan(
         model = dataclasses.replace(model, adhesion=capped)
     return SchemePlan(
         config.type,
-        scheme_label(config),
+        label,
+        margin_m=config.margin_m,
         adhesion_tables=adhesion_tables(model, target, max_speed_mps, step_length_s),
         map_rules=MapRules(config.segment_m, config.confirmations),
         rain_start_s=config.rain_start_s,
-        **common,
+        target_probability=target,
     )
 
 

@@ -82,7 +82,8 @@ def with_step(model: StatisticalSbdModel, dt_s: float) -> StatisticalSbdModel:
     """The model with every reaction time one simulation step longer."""
     reaction = model.factor("reaction_time_s")
     if reaction is None:
-        return replace(model, base=replace(model.base, reaction_time_s=model.base.reaction_time_s + dt_s))
+        base = replace(model.base, reaction_time_s=model.base.reaction_time_s + dt_s)
+        return replace(model, base=base)
     stepped = Factor(
         reaction.name, tuple(v + dt_s for v in reaction.values), reaction.weights, reaction.masses
     )
@@ -149,7 +150,6 @@ def adhesion_tables(
     for mu in mu_grid:
         fixed = Factor.constant("mu", mu)
         factors = tuple(fixed if f.name == "mu" else f for f in model.factors)
-        tables.append(
-            statistical_table(replace(model, factors=factors), target_probability, max_speed_mps, dt_s)
-        )
+        with_mu = replace(model, factors=factors)
+        tables.append(statistical_table(with_mu, target_probability, max_speed_mps, dt_s))
     return AdhesionTables(mu_grid, tuple(tables))

@@ -34,6 +34,7 @@ cumulative exceedance column (``cumulative=True``: starts at 1 and falls; masses
 
 from __future__ import annotations
 
+import itertools
 import math
 from collections.abc import Iterable, Mapping
 from dataclasses import dataclass, field
@@ -43,7 +44,7 @@ import numpy as np
 import numpy.typing as npt
 
 from capacity.adhesion_braking import hay_stopping_distance_m, kinetic_stopping_distance_m
-from capacity.ieee1698 import PARTS, Ieee1698Parameters, PartInputs, PartModel
+from capacity.ieee1698 import PARTS, Ieee1698Parameters, PartModel
 
 FloatArray = npt.NDArray[np.float64]
 
@@ -123,9 +124,9 @@ def _exceedance_masses(name: str, exceedance: tuple[float, ...]) -> tuple[float,
     """Masses of a survival column P(X >= x_i) over increasing x_i (Table 4, Figure 44)."""
     if abs(exceedance[0] - 1.0) > SUM_TOLERANCE:
         raise ValueError(f"{name}: a cumulative column must start at 1, got {exceedance[0]}")
-    if any(b > a for a, b in zip(exceedance, exceedance[1:], strict=False)):
+    if any(b > a for a, b in itertools.pairwise(exceedance)):
         raise ValueError(f"{name}: a cumulative column must not rise with the value")
-    steps = [a - b for a, b in zip(exceedance, exceedance[1:], strict=False)] + [exceedance[-1]]
+    steps = [a - b for a, b in itertools.pairwise(exceedance)] + [exceedance[-1]]
     return tuple(s / math.fsum(steps) for s in steps)
 
 
@@ -252,7 +253,8 @@ class ScenarioTable:
     @property
     def total_m(self) -> FloatArray:
         """D_SBD = sum of the parts, eq (5)."""
-        return np.sum(np.vstack(list(self.part_distances_m.values())), axis=0)
+        total: FloatArray = np.sum(np.vstack(list(self.part_distances_m.values())), axis=0)
+        return total
 
     def __len__(self) -> int:
         return int(self.probability.size)
@@ -301,7 +303,8 @@ def exceedance_curve_m(
     order = np.argsort(-totals, axis=1)
     longer_mass = np.cumsum(mass[order], axis=1) - mass[order]  # mass before each, descending
     k = np.sum(longer_mass <= target_probability, axis=1) - 1
-    return np.take_along_axis(totals, order, axis=1)[np.arange(v0.shape[0]), k]
+    sbd: FloatArray = np.take_along_axis(totals, order, axis=1)[np.arange(v0.shape[0]), k]
+    return sbd
 
 
 def _combinations(

@@ -24,12 +24,13 @@ from capacity.runspec import (
     MOVING_BLOCK_KINDS,
     RunSpec,
     SchemePlan,
+    adhesion_setup,
     run_spec,
     sbd_of,
     scheme_plan,
     stock_of,
 )
-from capacity.study import AdhesionConfig, Study
+from capacity.study import Study
 
 Progress = Callable[[str], None]
 
@@ -93,14 +94,15 @@ def separation_m(study: Study, plan: SchemePlan) -> float:
     """SBD at the MAS (moving block) or the (mean) block length (fixed block).
 
     The statistical and adhesion SBDs are their on-board tables' values at the MAS, the
-    adhesion one on dry rail (the study's dry adhesion).
+    adhesion one for open rail (no zone) in the scheme's weather once any rain has set in.
     """
     mas_mps = study.network.mas_mps
     if plan.sbd_table is not None:
         return plan.sbd_table.distance_at_m(mas_mps)
-    if plan.adhesion_tables is not None:
-        mu_dry = study.adhesion.mu_dry if study.adhesion else AdhesionConfig().mu_dry
-        return plan.adhesion_tables.for_mu(mu_dry).distance_at_m(mas_mps)
+    setup = adhesion_setup(study.adhesion, plan)
+    if plan.adhesion_tables is not None and setup is not None:
+        mu = setup.field.mu_at(-math.inf, math.inf)
+        return plan.adhesion_tables.for_mu(mu).distance_at_m(mas_mps)
     if plan.kind == "moving-block-worst-case":
         return float(sbd_distance_m(mas_mps, sbd_of(study)))
     return plan.block_length_m or _mean_block_m(plan)

@@ -209,7 +209,7 @@ def test_statistical_train_stops_short_by_its_sbd_at_standstill() -> None:
 
 @pytest.mark.parametrize("scheme", [STATISTICAL, ADHESION], ids=["statistical", "adhesion"])
 def test_new_schemes_follow_without_collision_or_overrun(scheme: dict[str, str]) -> None:
-    """Three trains 40 s apart over three stations: no collision, approaches measured, no overrun."""
+    """Three trains 40 s apart over three stations: no collision, approaches seen, no overrun."""
     study = make_study(n_stations=3, spacing_m=2000.0, stopping=True, trains=3, schemes=[scheme])
     records = run(spec_for(study, scheme["type"], 40.0))
     assert len(records.run_times) == 3

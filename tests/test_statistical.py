@@ -139,7 +139,8 @@ def test_table5_paper_sbd_is_1156_ft_and_67_percent_shorter() -> None:
 def test_table4_mean_distance_enters_h_plus_i() -> None:
     """Offset 0 rows: H+I is Hay's 0.035 V^2 / 0.1975 from the speed part G hands on (Table 4)."""
     table = enumerate_scenarios(TABLE5, MAS)
-    zero = (table.factor_values["offset_m"] == 0.0) & (table.factor_values["runaway_accel_mps2"] == 0)
+    values = table.factor_values
+    zero = (values["offset_m"] == 0.0) & (values["runaway_accel_mps2"] == 0.0)
     # G at 50 % of 4.1 mphps for 1 s: 49 mph -> 46.95 mph -> 390 ft, as Table 5's 365 + 25
     v_h_mph = m_to_ft(table.entry_speed_mps[zero]) / (5280 / 3600) - 2.05
     assert _ft(table, "H+I")[zero] == pytest.approx(0.035 * v_h_mph**2 / 0.1975)
@@ -171,7 +172,7 @@ def test_exceedance_definition_holds_on_the_table() -> None:
 
 
 def test_paper_rule_can_miss_many_rare_scenarios() -> None:
-    """Ten scenarios each rarer than the target but together above it: only exceedance covers them."""
+    """Ten scenarios each rarer than the target, together above it: only exceedance covers them."""
     tail = Factor.of("overhang_m", [(4.0, 1.0 - 1e-9)] + [(100.0 + i, 1e-10) for i in range(10)])
     model = StatisticalSbdModel(BASE, (tail,))
     table = enumerate_scenarios(model, MAS)
@@ -233,7 +234,7 @@ def _factor(name: str, scale: float, pairs: list[tuple[float, float]]) -> Factor
     rate=_levels,
     target=st.sampled_from([1e-2, 1e-4, 1e-6]),
 )
-def test_grid_brackets_exact_on_random_models(  # noqa: PLR0913
+def test_grid_brackets_exact_on_random_models(
     speed: float,
     overspeed: list[tuple[float, float]],
     reaction: list[tuple[float, float]],
@@ -242,7 +243,7 @@ def test_grid_brackets_exact_on_random_models(  # noqa: PLR0913
     rate: list[tuple[float, float]],
     target: float,
 ) -> None:
-    """On random distributions (G and H+I sharing the brake rate) the grid brackets the exact SBD."""
+    """On random distributions (G and H+I share the brake rate) the grid brackets the exact SBD."""
     model = StatisticalSbdModel(
         BASE,
         (

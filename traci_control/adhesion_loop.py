@@ -36,7 +36,6 @@ from capacity.track import TrackDatabase
 from capacity.units import G_MPS2
 from traci_control import sumo_api
 
-
 #: Hard braking or traction yields an adhesion observation at most once per this much travel
 #: (one wheel-slip-protection reading per event; §6.6 had one every 3,300 ft on average).
 OBSERVATION_SPACING_M: Final = 25.0
