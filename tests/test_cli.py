@@ -11,6 +11,7 @@ import sys
 from pathlib import Path
 
 import pytest
+from cli_checks import assert_rejected
 
 from capacity.study import QUICKSTART
 
@@ -25,18 +26,6 @@ def capacity_run(*args: str | Path) -> subprocess.CompletedProcess[str]:
         timeout=120,
         check=False,
     )
-
-
-def assert_rejected(result: subprocess.CompletedProcess[str], *names: str) -> None:
-    """Exit 2, nothing on stdout, exactly one stderr line that holds every name, no traceback."""
-    assert result.returncode == 2, result.stderr
-    assert result.stdout == ""
-    lines = result.stderr.splitlines()
-    assert len(lines) == 1, result.stderr
-    assert lines[0].startswith("capacity: error: ")
-    assert "Traceback" not in result.stderr
-    for name in names:
-        assert name in lines[0]
 
 
 @pytest.mark.parametrize(

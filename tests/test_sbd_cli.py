@@ -14,6 +14,7 @@ from pathlib import Path
 from typing import Any
 
 import pytest
+from cli_checks import assert_rejected
 
 from capacity.cli import main
 
@@ -154,18 +155,6 @@ def test_large_study_is_not_listed(capsys: pytest.CaptureFixture[str]) -> None:
     assert out["sbd_paper_ft"] is None and out["reduction_paper_pct"] is None
     lower, upper = out["sbd_exceedance_bracket_ft"]
     assert lower <= upper == out["sbd_exceedance_ft"] < out["worst_case_ft"]
-
-
-def assert_rejected(result: subprocess.CompletedProcess[str], *names: str) -> None:
-    """Exit 2, nothing on stdout, exactly one stderr line that holds every name, no traceback."""
-    assert result.returncode == 2, result.stderr
-    assert result.stdout == ""
-    lines = result.stderr.splitlines()
-    assert len(lines) == 1, result.stderr
-    assert lines[0].startswith("capacity: error: ")
-    assert "Traceback" not in result.stderr
-    for name in names:
-        assert name in lines[0]
 
 
 @pytest.mark.parametrize(

@@ -8,10 +8,10 @@ import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
+from thurston_models import BASE, ENTRY, MAS, REACTION, RUNAWAY, TABLE2, TABLE5, TARGET
 
 from capacity import sbd_table
 from capacity.exceedance import exceedance_sbd_m
-from capacity.ieee1698 import Ieee1698Parameters
 from capacity.sbd_table import (
     MU_GRID,
     AdhesionTables,
@@ -22,34 +22,15 @@ from capacity.sbd_table import (
     with_step,
 )
 from capacity.statistical import (
-    AdhesionBraking,
     Factor,
     StatisticalSbdModel,
     enumerate_scenarios,
     exceedance_curve_m,
     exceedance_from_table_m,
 )
-from capacity.units import ft_to_m, m_to_ft, mph_to_mps, mphps_to_mps2
+from capacity.units import ft_to_m, m_to_ft
 
-MAS = mph_to_mps(50.0)
-TARGET = 5e-10  # eq (8)
 DT_S = 0.5
-BASE = Ieee1698Parameters()
-# Table 2 (001_0580496f3dee73eb.txt §5.3), built as tests/test_statistical.py builds it
-ENTRY = Factor.of(  # Figure 23: 49/50/51 mph at 50 mph MAS
-    "overspeed_mps", [(mph_to_mps(-1.0), 0.75), (0.0, 0.20), (mph_to_mps(1.0), 0.05)]
-)
-REACTION = Factor.of("reaction_time_s", [(3.0, 0.6), (3.5, 0.3), (4.0, 0.1)])  # Figure 25
-RUNAWAY = Factor.of("runaway_accel_mps2", [(0.0, 1.0), (mphps_to_mps2(2.0), 1e-7)])  # Figure 26
-TABLE2 = StatisticalSbdModel(BASE, (ENTRY, REACTION, RUNAWAY))
-OFFSETS = Factor.of(  # Table 4: P(offset >= value), a cumulative column
-    "offset_m", [(ft_to_m(o), p) for o, p in ((-25, 1.0), (0, 0.833), (25, 0.5), (50, 0.166))], True
-)
-TABLE5 = StatisticalSbdModel(  # ch. 7, mu 0.1975
-    BASE,
-    (ENTRY, REACTION, RUNAWAY, Factor.constant("mu", 0.1975), OFFSETS),
-    AdhesionBraking(mphps_to_mps2(4.1)),
-)
 # 162 scenarios: Table 2 with build-up and brake-rate distributions (G and H+I share the rate)
 MODERATE = StatisticalSbdModel(
     BASE,

@@ -8,9 +8,10 @@ import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
+from thurston_models import BASE, MAS, OFFSETS, REACTION, TABLE2, TABLE5, TARGET
 
 from capacity.exceedance import Grid, exceedance_sbd_m, split_distribution
-from capacity.ieee1698 import Ieee1698Parameters, sbd_distance_m
+from capacity.ieee1698 import sbd_distance_m
 from capacity.statistical import (
     AdhesionBraking,
     Factor,
@@ -19,25 +20,7 @@ from capacity.statistical import (
     exceedance_from_table_m,
     paper_sbd_m,
 )
-from capacity.units import ft_to_m, m_to_ft, mph_to_mps, mphps_to_mps2
-
-MAS = mph_to_mps(50.0)
-TARGET = 5e-10  # eq (8)
-BASE = Ieee1698Parameters()
-ENTRY = Factor.of(  # Figure 23: 49/50/51 mph at 50 mph MAS
-    "overspeed_mps", [(mph_to_mps(-1.0), 0.75), (0.0, 0.20), (mph_to_mps(1.0), 0.05)]
-)
-REACTION = Factor.of("reaction_time_s", [(3.0, 0.6), (3.5, 0.3), (4.0, 0.1)])  # Figure 25
-RUNAWAY = Factor.of("runaway_accel_mps2", [(0.0, 1.0), (mphps_to_mps2(2.0), 1e-7)])  # Figure 26
-TABLE2 = StatisticalSbdModel(BASE, (ENTRY, REACTION, RUNAWAY))
-OFFSETS = Factor.of(  # Table 4: P(offset >= value), a cumulative column
-    "offset_m", [(ft_to_m(o), p) for o, p in ((-25, 1.0), (0, 0.833), (25, 0.5), (50, 0.166))], True
-)
-TABLE5 = StatisticalSbdModel(
-    BASE,
-    (ENTRY, REACTION, RUNAWAY, Factor.constant("mu", 0.1975), OFFSETS),
-    AdhesionBraking(mphps_to_mps2(4.1)),
-)
+from capacity.units import m_to_ft, mph_to_mps
 
 # Table 2 (§5.3), in the published order: P, V_A, D_C, D_D, D_E, D_F, D_G, D_H+I, D_SBD (ft)
 TABLE2_ROWS = [

@@ -14,8 +14,6 @@ from __future__ import annotations
 import argparse
 import dataclasses
 import multiprocessing
-import os
-import platform
 import statistics
 import sys
 import tempfile
@@ -24,6 +22,8 @@ import xml.etree.ElementTree as ET
 from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass
 from pathlib import Path
+
+from machine import machine
 
 from capacity.runspec import RunSpec, run_spec, sbd_of, scheme_plan
 from capacity.study import QUICKSTART, load_study
@@ -167,16 +167,6 @@ def plain_checks(out: Path, trips: list[PlannedTrip]) -> list[str]:
     ]
 
 
-def machine() -> str:
-    cpuinfo = Path("/proc/cpuinfo")
-    names = [ln.split(":", 1)[1].strip() for ln in cpuinfo.read_text().splitlines()
-             if ln.startswith("model name")] if cpuinfo.exists() else []
-    cpu = names[0] if names else platform.processor() or platform.machine()
-    u = platform.uname()
-    return (f"{cpu} | {u.system} {u.release} {u.machine} | {os.cpu_count()} CPUs | "
-            f"Python {platform.python_version()} | SUMO {sumo_version()}")
-
-
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--headway-s", type=float, default=150.0)
@@ -191,7 +181,7 @@ def main(argv: list[str] | None = None) -> int:
         checks = plain_checks(Path(tmp), trips)
     ours = bench_controller(spec, args.repeat)
     t = spec.timetable
-    print(f"machine : {machine()}")
+    print(f"machine : {machine('SUMO ' + sumo_version())}")
     print(f"workload: quickstart line, {len(t.directions)} directions x {t.trains_per_direction} "
           f"trains, headway {t.headway_s:.0f} s, dwell {t.dwell_s:.0f} s, step "
           f"{spec.step_length_s} s, median of {args.repeat}")

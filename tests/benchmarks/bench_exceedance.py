@@ -13,8 +13,6 @@ it), kept apart so that tracing does not slow the timed runs.
 from __future__ import annotations
 
 import argparse
-import os
-import platform
 import sys
 import time
 import tracemalloc
@@ -23,6 +21,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
+from machine import machine
 
 from capacity.exceedance import Grid, exceedance_sbd_m
 from capacity.sbd_config import SbdStudy, load_sbd_study
@@ -74,16 +73,6 @@ def exact_run(study: SbdStudy, target: float) -> Callable[[], str]:
     return run
 
 
-def machine() -> str:
-    cpuinfo = Path("/proc/cpuinfo")
-    names = [ln.split(":", 1)[1].strip() for ln in cpuinfo.read_text().splitlines()
-             if ln.startswith("model name")] if cpuinfo.exists() else []
-    cpu = names[0] if names else platform.processor() or platform.machine()
-    u = platform.uname()
-    return (f"{cpu} | {u.system} {u.release} {u.machine} | {os.cpu_count()} CPUs | "
-            f"Python {platform.python_version()} | numpy {np.__version__}")
-
-
 def describe(grid: Grid) -> str:
     return f"{grid.speed_step_mps:g} m/s, {grid.distance_step_m:g} m"
 
@@ -104,7 +93,7 @@ def main(argv: list[str] | None = None) -> int:
         measure(f"table 5, grid {describe(table5.grid)}",
                 grid_run(table5, table5.target_probability, table5.grid), args.repeat),
     ]
-    print(f"machine : {machine()}")
+    print(f"machine : {machine('numpy ' + np.__version__)}")
     print(f"workload: large.toml {large.model.n_combinations:,} scenarios at target "
           f"{args.target:.0e}; table 5 {table5.model.n_combinations} scenarios at "
           f"{table5.target_probability:.1e}; best of {args.repeat}, peak of one traced run")
