@@ -95,12 +95,6 @@ class AdhesionMap:
         self._pending_min[s] = math.inf
         self._pending_trains[s] = set()
 
-    def segment_centres_m(self) -> FloatArray:
-        """Route position of the middle of every segment."""
-        index = np.arange(self.mu.size, dtype=np.float64)
-        centres: FloatArray = (index + 0.5) * self.rules.segment_m
-        return centres
-
     def min_mu(self, start_m: float, end_m: float) -> float:
         """Lowest mapped adhesion over the track from start_m to end_m."""
         seg = self._segments(start_m, end_m)

@@ -14,18 +14,18 @@ lengthen a scenario: the SBD found is an upper bound of the exact one.  ``roundi
 rounds the other way and gives a lower bound; :func:`exceedance_sbd_m` returns both.
 
 Parts that share a random parameter (D and E share the runaway acceleration; G and H+I share
-the brake rate) are taken together, their levels combined.  A step that keeps the speed (C, F,
-J) or ends it (H+I) convolves each speed row's distance distribution with that row's distance
-increments (FFT); a step that changes the speed (A, D+E, G) scatters each (row, level) pair to
-its new row.  Cost grows with the grid and the levels of the steps, not with their product.
-
-FFT round-off is about 1e-16 of the largest probability, far below the 1e-10 targets of ch. 4;
-targets below :data:`MIN_TARGET` are refused.
+the brake rate) are taken together, their levels combined.  Up to full braking every step
+scatters each (speed row, level) pair to its exit-speed row, shifted by its distance
+(``np.bincount``: exact sums).  The step that ends in a stop (H+I) and every later one (J) are
+kept apart as one distance kernel per speed row, and P(SBD > x) is summed exactly from the two
+(:class:`SplitDistribution`), so no convolution round-off touches a 1e-10 tail.  Cost grows
+with the grid and the levels of each step, not with their product: 8^10 = 1.07e9 scenarios
+take 0.3 s (tests/benchmarks/bench_exceedance.py).  Targets below :data:`MIN_TARGET` are
+refused.
 """
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 from typing import Any, Final
 
@@ -33,7 +33,7 @@ import numpy as np
 import numpy.typing as npt
 
 from capacity.ieee1698 import PartModel
-from capacity.statistical import Factor, StatisticalSbdModel
+from capacity.statistical import Factor, StatisticalSbdModel, factor_combinations
 
 FloatArray = npt.NDArray[np.float64]
 IntArray = npt.NDArray[np.int64]
@@ -244,7 +244,7 @@ class _State:
         self, model: StatisticalSbdModel, parts: list[PartModel], factors: list[Factor]
     ) -> tuple[FloatArray, IntArray, FloatArray]:
         """Exit speed and distance bins of one group of parts, per (row, level), and masses."""
-        values, masses = _levels(factors)
+        values, _weights, masses = factor_combinations(factors)
         inputs = model.inputs({name: v[None, :] for name, v in values.items()})
         v: Any = self.speeds_mps[:, None] + np.zeros((1, masses.size))
         distance: Any = np.zeros_like(v)
@@ -271,19 +271,3 @@ class _State:
         )
         speeds: FloatArray = cells.astype(np.float64) * step
         return _State(speeds, out.reshape(n_rows, n_bins), self.grid, self.rounding)
-
-
-def _levels(factors: list[Factor]) -> tuple[dict[str, FloatArray], FloatArray]:
-    """Every combination of the factors' levels: values per factor and the joint mass."""
-    if not factors:
-        return {}, np.ones(1)
-    grids = np.meshgrid(*[np.arange(len(f.values)) for f in factors], indexing="ij")
-    index = [g.ravel() for g in grids]
-    values = {f.name: np.asarray(f.values)[i] for f, i in zip(factors, index, strict=True)}
-    masses = np.prod([np.asarray(f.masses)[i] for f, i in zip(factors, index, strict=True)], 0)
-    return values, np.asarray(masses, dtype=np.float64)
-
-
-def n_levels(factors: list[Factor]) -> int:
-    """Number of level combinations a group of factors has."""
-    return math.prod(len(f.values) for f in factors)

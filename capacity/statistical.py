@@ -36,7 +36,7 @@ from __future__ import annotations
 
 import itertools
 import math
-from collections.abc import Iterable, Mapping
+from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import Any, Final
 
@@ -310,16 +310,23 @@ def exceedance_curve_m(
 def _combinations(
     model: StatisticalSbdModel,
 ) -> tuple[dict[str, FloatArray], FloatArray, FloatArray]:
-    """Every combination: factor values, stated-probability product and mass product."""
     n = model.n_combinations
     if n > MAX_ENUMERATED:
         raise ValueError(f"{n} scenarios are too many to list (limit {MAX_ENUMERATED})")
-    grids = np.meshgrid(*[np.arange(len(f.values)) for f in model.factors], indexing="ij")
-    index = [g.ravel() for g in grids]
-    values = {f.name: np.asarray(f.values)[i] for f, i in zip(model.factors, index, strict=True)}
+    return factor_combinations(model.factors)
+
+
+def factor_combinations(
+    factors: Sequence[Factor],
+) -> tuple[dict[str, FloatArray], FloatArray, FloatArray]:
+    """Every combination of the factors' levels: values per factor, weight and mass products."""
+    grids = np.meshgrid(*[np.arange(len(f.values)) for f in factors], indexing="ij")
+    index = [g.ravel() for g in grids] if factors else []
+    n = math.prod(len(f.values) for f in factors)
+    values = {f.name: np.asarray(f.values)[i] for f, i in zip(factors, index, strict=True)}
     probability = np.ones(n)
     mass = np.ones(n)
-    for f, i in zip(model.factors, index, strict=True):
+    for f, i in zip(factors, index, strict=True):
         probability = probability * np.asarray(f.weights)[i]
         mass = mass * np.asarray(f.masses)[i]
     return values, probability, mass

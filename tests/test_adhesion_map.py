@@ -33,11 +33,9 @@ def test_unreported_segments_hold_default_mu() -> None:
     assert m.min_mu(0.0, 200.0) == DEFAULT
 
 
-def test_segment_count_and_centres() -> None:
-    """ceil(length / segment) segments (at least one), centres at the middle of each."""
-    m = _map(210.0)
-    assert m.mu.size == 5
-    np.testing.assert_allclose(m.segment_centres_m(), [25.0, 75.0, 125.0, 175.0, 225.0])
+def test_segment_count() -> None:
+    """ceil(length / segment) segments, at least one."""
+    assert _map(210.0).mu.size == 5
     assert _map(0.0).mu.size == 1
 
 

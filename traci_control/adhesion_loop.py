@@ -93,10 +93,15 @@ class AdhesionLoop:
         self.observations = 0
 
     def _seeded_map(self, direction: str, track: TrackDatabase, rules: MapRules) -> AdhesionMap:
-        """A map holding the true adhesion at time 0 in the middle of each segment."""
-        empty = AdhesionMap(track.length_m, rules)
-        line_m = np.array([self._line[direction].point(x) for x in empty.segment_centres_m()])
-        return AdhesionMap(track.length_m, rules, self._setup.field.mu(line_m, 0.0))
+        """A map holding the lowest true adhesion of each segment at time 0."""
+        n = AdhesionMap(track.length_m, rules).mu.size
+        line = self._line[direction]
+        seed = [
+            self._setup.field.min_mu(*line.interval(k * rules.segment_m, (k + 1) * rules.segment_m),
+                                     0.0)
+            for k in range(n)
+        ]
+        return AdhesionMap(track.length_m, rules, np.array(seed))
 
     def true_decel_mps2(
         self, direction: str, start_m: float, end_m: float, time_s: float

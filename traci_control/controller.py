@@ -3,11 +3,18 @@
 The controller owns the live per-train records (the one stateful layer besides SUMO).
 Each step it
   1. checks the safety invariants of the step just simulated against what it granted:
-     no front beyond the MA, no speed above the permitted speed + tolerance;
+     no front beyond the MA, no speed above the permitted speed + tolerance (in a run with
+     an adhesion field, a train over its curve while braking as hard as the rail allows is
+     counted in ``adhesion_limited_steps`` instead);
   2. asks the signalling scheme for every train's MA (per direction);
-  3. advances each train's operating state machine (traci_control.trains);
-  4. combines civil speed limit, station stop and MA into the permitted speed and commands
-     it with ``setSpeed`` (SUMO's own safe-speed check is off).
+  3. with an adhesion field, applies the true adhesion to the train's brakes and lets it
+     sense, estimate and report (traci_control.adhesion_loop);
+  4. advances each train's operating state machine (traci_control.trains);
+  5. combines civil speed limit, station stop and MA into the permitted speed -- the
+     adhesion scheme's on-board table chosen by the adhesion known ahead -- and commands it
+     with ``setSpeed`` (SUMO's own safe-speed check is off);
+  6. while the MA limits a train, tracks the approach's safety margin under the true
+     adhesion (capacity.records.Approach).
 """
 
 from __future__ import annotations
