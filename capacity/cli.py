@@ -14,6 +14,7 @@ import argparse
 import dataclasses
 import importlib.metadata
 import json
+import os
 import shutil
 import sys
 import tempfile
@@ -63,6 +64,9 @@ def main(argv: list[str] | None = None) -> int:
         return 1
     except RuntimeError as exc:  # netconvert failed or a worker process died
         print(f"capacity: error: {exc}", file=sys.stderr)
+        return 1
+    except BrokenPipeError:  # stdout closed early (``| head``): stop quietly
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
         return 1
 
 
