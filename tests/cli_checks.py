@@ -3,6 +3,27 @@
 from __future__ import annotations
 
 import subprocess
+import sys
+from pathlib import Path
+
+
+def capacity(command: str, *args: str | Path) -> subprocess.CompletedProcess[str]:
+    """``capacity COMMAND ARGS...`` in a fresh interpreter, output captured."""
+    return subprocess.run(
+        [sys.executable, "-m", "capacity.cli", command, *map(str, args)],
+        capture_output=True,
+        text=True,
+        timeout=120,
+        check=False,
+    )
+
+
+def capacity_run(*args: str | Path) -> subprocess.CompletedProcess[str]:
+    return capacity("run", *args)
+
+
+def capacity_sbd(*args: str | Path) -> subprocess.CompletedProcess[str]:
+    return capacity("sbd", *args)
 
 
 def assert_rejected(result: subprocess.CompletedProcess[str], *names: str) -> None:

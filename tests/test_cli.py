@@ -6,26 +6,14 @@ none gets as far as a simulation.
 
 from __future__ import annotations
 
-import subprocess
-import sys
 from pathlib import Path
 
 import pytest
-from cli_checks import assert_rejected
+from cli_checks import assert_rejected, capacity_run
 
 from capacity.study import QUICKSTART
 
 ONE_SCHEME = '[[schemes]]\ntype = "fixed-block"\n'
-
-
-def capacity_run(*args: str | Path) -> subprocess.CompletedProcess[str]:
-    return subprocess.run(
-        [sys.executable, "-m", "capacity.cli", "run", *map(str, args)],
-        capture_output=True,
-        text=True,
-        timeout=120,
-        check=False,
-    )
 
 
 @pytest.mark.parametrize(

@@ -8,13 +8,11 @@ reductions are against its rounded conventional SBD, 3530 ft (eq 6); ours is exa
 from __future__ import annotations
 
 import json
-import subprocess
-import sys
 from pathlib import Path
 from typing import Any
 
 import pytest
-from cli_checks import assert_rejected
+from cli_checks import assert_rejected, capacity_sbd
 
 from capacity.cli import main
 
@@ -28,16 +26,6 @@ REQUIRED_KEYS = {"worst_case_ft", "target_probability", "sbd_paper_ft", "sbd_exc
                  "scenarios", "n_scenarios", "sbd_exceedance_bracket_ft", "reduction_paper_pct",
                  "reduction_exceedance_pct", "safety"}
 TARGET = "[safety]\ntarget_probability = 5e-10\n"
-
-
-def capacity_sbd(*args: str | Path) -> subprocess.CompletedProcess[str]:
-    return subprocess.run(
-        [sys.executable, "-m", "capacity.cli", "sbd", *map(str, args)],
-        capture_output=True,
-        text=True,
-        timeout=120,
-        check=False,
-    )
 
 
 def sbd_json(config: Path, capsys: pytest.CaptureFixture[str]) -> dict[str, Any]:
