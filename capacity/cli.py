@@ -1,38 +1,33 @@
-"""``capacity`` command line: ``capacity run`` (capacity study) and ``capacity sbd`` (SBD).
+"""``capacity`` command line: run, validate, results (capacity studies) and sbd (SBD).
 
-``capacity run [STUDY] [--out DIR] [--jobs N]`` runs a capacity study;
-``capacity sbd CONFIG.toml [--json] [--plot FILE.png]`` computes the statistical safe braking
-distance of Thurston ch. 5-7 (CONFIG: ``capacity.sbd_config``; chart: ``capacity.sbd_chart``).
+``capacity run [STUDY] [--out DIR] [--jobs N | --dask ADDRESS] [--force]`` runs a study
+(capacity.study_run), resuming from the runs a previous invocation finished;
+``capacity validate STUDY`` checks it without running; ``capacity results OUT`` prints a
+finished study's summary again; ``capacity sbd CONFIG.toml [--json] [--plot FILE.png]`` computes
+the statistical safe braking distance of Thurston ch. 5-7 (``capacity.sbd_config``).
 
-Exit codes: 0 done; 1 a safety invariant failed or SUMO could not run; 2 bad input (one
-line naming the file and the field, nothing written).
+Exit codes: 0 done; 1 a run failed (the others finish and are reported) or SUMO could not run;
+2 bad input (one line naming the file and the field, nothing written); 130 interrupted.
 """
 
 from __future__ import annotations
 
 import argparse
-import dataclasses
-import importlib.metadata
 import json
 import os
-import shutil
 import sys
-import tempfile
-import time
 from pathlib import Path
 
-from capacity.charts import headway_chart
+from capacity import study_run
 from capacity.errors import SafetyViolation, StudyError
-from capacity.ieee1698 import sbd_breakdown
-from capacity.report import console_table, write_tables
-from capacity.runspec import corridor_for, corridor_of, sbd_of
+from capacity.report import console_table
+from capacity.results import load_table
 from capacity.sbd_chart import check_chart_path
 from capacity.sbd_config import load_sbd_study
 from capacity.sbd_report import evaluate_sbd, sbd_json, sbd_text, write_plot
 from capacity.study import QUICKSTART, Study, load_study
-from capacity.sweep import plans_of, run_study
-from networks.build import build_network
-from networks.lrt import CorridorSpec
+from capacity.study_axes import describe_study, sweep_points
+from capacity.study_run import check_networks, executor_for
 
 
 def _parser() -> argparse.ArgumentParser:
@@ -41,7 +36,14 @@ def _parser() -> argparse.ArgumentParser:
     run = sub.add_parser("run", help="run a capacity study (the quickstart by default)")
     run.add_argument("study", nargs="?", type=Path, default=QUICKSTART)
     run.add_argument("--out", type=Path, default=None, help="output folder")
-    run.add_argument("--jobs", type=int, default=None, help="worker processes")
+    run.add_argument("--jobs", type=int, default=None, help="local worker processes")
+    run.add_argument("--dask", default=None, metavar="SCHEDULER_ADDRESS",
+                     help="run on a Dask distributed cluster instead")
+    run.add_argument("--force", action="store_true", help="redo runs that already finished")
+    validate = sub.add_parser("validate", help="check a study file without running it")
+    validate.add_argument("study", type=Path)
+    results = sub.add_parser("results", help="print a finished study's summary again")
+    results.add_argument("out", type=Path, help="the study's output folder")
     sbd = sub.add_parser("sbd", help="statistical safe braking distance (Thurston ch. 5-7)")
     sbd.add_argument("config", type=Path, help="CONFIG.toml (see README)")
     sbd.add_argument("--json", action="store_true", help="print one JSON object")
@@ -53,9 +55,7 @@ def _parser() -> argparse.ArgumentParser:
 def main(argv: list[str] | None = None) -> int:
     args = _parser().parse_args(argv)
     try:
-        if args.command == "sbd":
-            return _sbd(args.config, args.json, args.plot)
-        return _study(args.study, args.jobs, args.out)
+        return _COMMANDS[args.command](args)
     except StudyError as exc:
         print(f"capacity: error: {exc}", file=sys.stderr)
         return 2
@@ -65,40 +65,54 @@ def main(argv: list[str] | None = None) -> int:
     except RuntimeError as exc:  # netconvert failed or a worker process died
         print(f"capacity: error: {exc}", file=sys.stderr)
         return 1
+    except KeyboardInterrupt:
+        print("capacity: interrupted; finished runs are kept, run again to resume",
+              file=sys.stderr)
+        return 130
     except BrokenPipeError:  # stdout closed early (``| head``): stop quietly
         os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
         return 1
 
 
-def _study(path: Path, jobs: int | None, out: Path | None) -> int:
-    """``capacity run``: check the study, its corridors and output folder, then run it."""
-    study = _with_jobs(path, load_study(path), jobs)
-    corridors = _corridors(path, study)
-    return _run(path, study, corridors, _out_dir(path, study, out))
-
-
-def _with_jobs(path: Path, study: Study, jobs: int | None) -> Study:
-    if jobs is None:
-        return study
-    if jobs < 1:
+def _run(args: argparse.Namespace) -> int:
+    """``capacity run``: check the study, its networks and output folder, then run it."""
+    path: Path = args.study
+    study = load_study(path)
+    if args.jobs is not None and args.jobs < 1:
         raise StudyError(str(path), "--jobs", "must be >= 1")
-    simulation = study.simulation.model_copy(update={"jobs": jobs})
-    return study.model_copy(update={"simulation": simulation})
+    out_dir = _out_dir(path, study, args.out)
+    n_networks = check_networks(path, study)
+    n_points = len(sweep_points(study))
+    print(f"{study.name}: {len(study.schemes)} scheme(s) x {n_points} sweep point(s) "
+          f"on {n_networks} network(s)")
+    out_dir.mkdir(parents=True, exist_ok=True)
+    outcome = study_run.run(path, study, out_dir, executor_for(study, args.jobs, args.dask),
+                            args.force)
+    print(console_table(outcome.summary))
+    if outcome.failed_runs:
+        print(f"{outcome.failed_runs} run(s) failed: see runs.csv and runs/*.failed/error.log",
+              file=sys.stderr)
+    print(f"results in {out_dir}/ ({outcome.wall_s:.1f} s)")
+    return 1 if outcome.failed_runs else 0
 
 
-def _corridors(path: Path, study: Study) -> list[CorridorSpec]:
-    """The line without signals, then the line each scheme runs on (fixed block: signals)."""
+def _validate(args: argparse.Namespace) -> int:
+    """``capacity validate``: every check ``run`` makes before it simulates anything."""
+    study = load_study(args.study)
+    check_networks(args.study, study)
+    print(describe_study(args.study, study))
+    return 0
+
+
+def _results(args: argparse.Namespace) -> int:
+    """``capacity results OUT``: the summary of a finished study, from its tables."""
     try:
-        corridors = [corridor_of(study)]
-    except ValueError as exc:
-        raise StudyError(str(path), "network", str(exc)) from None
-    for i, plan in enumerate(plans_of(study)):
-        try:
-            corridors.append(corridor_for(study, plan))
-        except ValueError as exc:
-            key = "block_length_m" if plan.signal_positions_m is None else "signal_positions_m"
-            raise StudyError(str(path), f"schemes[{i}].{key}", str(exc)) from None
-    return corridors
+        summary = load_table(args.out, "summary")
+    except FileNotFoundError:
+        raise StudyError(str(args.out), "", "no summary.parquet: not a finished study output"
+                         ) from None
+    print(console_table(summary))
+    return 0
 
 
 def _out_dir(path: Path, study: Study, out: Path | None) -> Path:
@@ -110,41 +124,6 @@ def _out_dir(path: Path, study: Study, out: Path | None) -> Path:
                 raise StudyError(str(path), field, f"{existing} exists and is not a folder")
             break
     return folder
-
-
-def _run(path: Path, study: Study, corridors: list[CorridorSpec], out_dir: Path) -> int:
-    started = time.perf_counter()
-    networks = {build_network(c).net_file for c in corridors}
-    print(f"{study.name}: {len(study.schemes)} scheme(s) on {len(networks)} network(s)")
-    corridor = corridors[0]
-    out_dir.parent.mkdir(parents=True, exist_ok=True)
-    partial = Path(tempfile.mkdtemp(prefix=f".{out_dir.name}.partial-", dir=out_dir.parent))
-    try:
-        results = run_study(study, partial / "runs")
-        sbd = sbd_breakdown(study.network.mas_mps, sbd_of(study))
-        summary = write_tables(partial, results, sbd, _metadata(path, study, corridor))
-        headway_chart(results, study.sweep.tolerance, partial / study.outputs.chart,
-                      f"{study.name}: minimum headway per signalling scheme")
-        if out_dir.exists():
-            shutil.rmtree(out_dir)
-        partial.rename(out_dir)
-    finally:
-        shutil.rmtree(partial, ignore_errors=True)
-    print(console_table(summary))
-    print(f"results in {out_dir}/ ({time.perf_counter() - started:.1f} s)")
-    return 0
-
-
-def _metadata(path: Path, study: Study, corridor: CorridorSpec) -> dict[str, object]:
-    return {
-        "study_file": str(path),
-        "study": study.model_dump(mode="json"),
-        "corridor": dataclasses.asdict(corridor),
-        "seed": study.simulation.seed,
-        "sumo_version": importlib.metadata.version("eclipse-sumo"),
-        "randomness": "none: trains and SUMO are deterministic (sigma=0, speedDev=0); "
-                      "the seed is passed to SUMO as --seed",
-    }
 
 
 def _sbd(config: Path, as_json: bool, plot: Path | None) -> int:
@@ -163,6 +142,13 @@ def _sbd(config: Path, as_json: bool, plot: Path | None) -> int:
     else:
         print(sbd_text(config, study, result))
     return 0
+
+
+def _sbd_command(args: argparse.Namespace) -> int:
+    return _sbd(args.config, args.json, args.plot)
+
+
+_COMMANDS = {"run": _run, "validate": _validate, "results": _results, "sbd": _sbd_command}
 
 
 if __name__ == "__main__":

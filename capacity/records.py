@@ -58,6 +58,10 @@ class Approach:
     speed_at_min_mps: float
 
 
+TRAJECTORY_COLUMNS = ("train", "direction", "time_s", "front_m", "tail_m", "speed_mps",
+                      "permitted_mps", "ma_m")
+
+
 @dataclass(frozen=True, slots=True)
 class RunRecords:
     run_id: str
@@ -71,6 +75,11 @@ class RunRecords:
     approaches: tuple[Approach, ...] = ()
     adhesion_limited_steps: int = 0  # steps a train braked at the adhesion limit, above its curve
     observations: int = 0  # adhesion observations the trains' estimators took
+    # one row per train per step (TRAJECTORY_COLUMNS), recorded only when the run asks for it
+    trajectories: tuple[tuple[str, str, float, float, float, float, float, float], ...] = ()
+
+    def trajectory_frame(self) -> pd.DataFrame:
+        return pd.DataFrame(list(self.trajectories), columns=list(TRAJECTORY_COLUMNS))
 
     @property
     def overruns(self) -> int:

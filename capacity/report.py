@@ -2,9 +2,8 @@
 
 from __future__ import annotations
 
-import json
 from collections.abc import Sequence
-from pathlib import Path
+from typing import Any
 
 import pandas as pd
 
@@ -63,24 +62,22 @@ def sbd_frame(breakdown: SbdBreakdown) -> pd.DataFrame:
 
 
 def console_table(summary: pd.DataFrame) -> str:
+    """The summary as the console shows it; one block of rows per sweep point."""
     header = (f"{'scheme':<32} {'block / SBD':>16} {'min headway':>12} {'TPH':>7} "
               f"{'TPH Appendix C':>15} {'overruns':>9} {'min margin':>11}")
     lines = [header, "-" * len(header)]
-    for row in summary.itertuples():
-        what = "block" if row.kind == "fixed-block" else "SBD"
-        lines.append(f"{row.scheme:<32} {what:>5} {row.separation_m:7.0f} m "
-                     f"{row.min_headway_s:10.0f} s {row.tph:7.2f} {row.tph_analytic:15.2f} "
-                     f"{row.overruns:9d} {row.min_margin_m:9.1f} m"
-                     + ("" if row.status == "ok" else f"  ({row.status})"))
+    points = summary["point"].unique() if "point" in summary else [None]
+    for point in points:
+        rows = summary if point is None else summary[summary["point"] == point]
+        if len(points) > 1:
+            lines.append(f"{point}:")
+        lines.extend(_console_row(row) for row in rows.itertuples())
     return "\n".join(lines)
 
 
-def write_tables(folder: Path, results: Sequence[SchemeResult], sbd: SbdBreakdown,
-                 metadata: dict[str, object]) -> pd.DataFrame:
-    sbd_frame(sbd).to_csv(folder / "sbd_breakdown.csv", index=False)
-    summary = summary_frame(results)
-    summary.to_csv(folder / "summary.csv", index=False)
-    sweep_frame(results).to_csv(folder / "sweep.csv", index=False)
-    (folder / "metadata.json").write_text(json.dumps(metadata, indent=2, default=str) + "\n",
-                                          encoding="utf-8")
-    return summary
+def _console_row(row: Any) -> str:
+    what = "block" if row.kind == "fixed-block" else "SBD"
+    return (f"{row.scheme:<32} {what:>5} {row.separation_m:7.0f} m "
+            f"{row.min_headway_s:10.0f} s {row.tph:7.2f} {row.tph_analytic:15.2f} "
+            f"{row.overruns:9d} {row.min_margin_m:9.1f} m"
+            + ("" if row.status == "ok" else f"  ({row.status})"))

@@ -102,6 +102,7 @@ class RunSpec:
     seed: int
     speed_tolerance_mps: float = 0.05
     adhesion: AdhesionSetup | None = None
+    record_trajectories: bool = False  # every train's position and speeds every step
 
 
 def corridor_of(study: Study) -> CorridorSpec:

@@ -1,20 +1,26 @@
 """The study file (TOML): what to simulate and what to report.
 
-Validated with pydantic so that every error names the file, the key path and the problem;
-all values are SI (names carry the unit).  ``load_study`` is the only entry point; it
-raises :class:`capacity.errors.StudyError` for anything a user can get wrong.
+Validated with pydantic so that every error names the file, the key path and the problem.
+Names carry the SI unit (``_m``, ``_s``, ``_mps``, ``_mps2``, ``_kg``); a value is a plain SI
+number or a string with its unit, "50 mph", "3530 ft" (:mod:`capacity.quantities`).
+``load_study`` is the only entry point; it raises :class:`capacity.errors.StudyError` for
+anything a user can get wrong, including every point of ``[sweep] axes``
+(:mod:`capacity.study_axes`).
 """
 
 from __future__ import annotations
 
+import dataclasses
 import tomllib
+from collections.abc import Mapping
 from pathlib import Path
-from typing import Annotated, Literal
+from typing import Annotated, Any, Final, Literal
 
 from pydantic import (
     BaseModel,
     ConfigDict,
     Field,
+    StrictInt,
     ValidationError,
     field_validator,
     model_validator,
@@ -22,9 +28,27 @@ from pydantic import (
 from pydantic_core import ErrorDetails
 
 from capacity.errors import StudyError
+from capacity.quantities import (
+    Kilograms,
+    Metres,
+    MetresPerSecond,
+    MetresPerSecondSquared,
+    Seconds,
+)
+from capacity.stock import BUILT_IN_STOCK, RollingStock
 
-PositiveFloat = Annotated[float, Field(gt=0, allow_inf_nan=False)]
-NonNegativeFloat = Annotated[float, Field(ge=0, allow_inf_nan=False)]
+POSITIVE: Final = Field(gt=0, allow_inf_nan=False)
+NON_NEGATIVE: Final = Field(ge=0, allow_inf_nan=False)
+PositiveMetres = Annotated[Metres, POSITIVE]
+NonNegativeMetres = Annotated[Metres, NON_NEGATIVE]
+PositiveSeconds = Annotated[Seconds, POSITIVE]
+NonNegativeSeconds = Annotated[Seconds, NON_NEGATIVE]
+PositiveSpeed = Annotated[MetresPerSecond, POSITIVE]
+NonNegativeSpeed = Annotated[MetresPerSecond, NON_NEGATIVE]
+PositiveAcceleration = Annotated[MetresPerSecondSquared, POSITIVE]
+NonNegativeAcceleration = Annotated[MetresPerSecondSquared, NON_NEGATIVE]
+PositiveMass = Annotated[Kilograms, POSITIVE]
+NonNegativeFloat = Annotated[float, NON_NEGATIVE]
 
 QUICKSTART = Path(__file__).resolve().parent.parent / "studies" / "quickstart.toml"
 
@@ -38,40 +62,87 @@ class NetworkConfig(_Strict):
 
     name: Literal["lrt-line"] = "lrt-line"
     n_stations: Annotated[int, Field(ge=2)] = 16
-    station_spacing_m: PositiveFloat = 1609.344
-    mas_mps: PositiveFloat = 22.352
-    entry_track_m: PositiveFloat = 400.0
-    exit_track_m: PositiveFloat = 2500.0
+    station_spacing_m: PositiveMetres = 1609.344
+    mas_mps: PositiveSpeed = 22.352
+    entry_track_m: PositiveMetres = 400.0
+    exit_track_m: PositiveMetres = 2500.0
+
+
+StockName = Literal[
+    "lrv", "emu", "unit-freight", "unit-aluminum-coal", "manifest-freight",
+    "intermodal-freight", "custom",
+]
+STOCK_FIELDS: Final = (
+    "length_m", "max_accel_mps2", "service_decel_mps2", "emergency_decel_mps2", "mass_kg",
+)
 
 
 class StockConfig(_Strict):
-    name: Literal["lrv"] = "lrv"
-    length_m: PositiveFloat = 243.84
-    service_decel_mps2: PositiveFloat | None = None
+    """A train of the library (capacity.stock.BUILT_IN_STOCK), or ``name = "custom"``.
+
+    A library train takes any of the five values as an override; the others come from the
+    library, where a new length or service rate also changes what follows from it (cars and
+    mass, the emergency rate at least the service rate).  A custom train needs all five.
+    After validation every value is filled in, so ``model_dump`` shows the train used.
+    """
+
+    name: StockName = "lrv"
+    length_m: PositiveMetres | None = None
+    max_accel_mps2: PositiveAcceleration | None = None
+    service_decel_mps2: PositiveAcceleration | None = None
+    emergency_decel_mps2: PositiveAcceleration | None = None
+    mass_kg: PositiveMass | None = None
+
+    @model_validator(mode="after")
+    def _fill_from_library(self) -> StockConfig:
+        stock = stock_from_config(self)
+        for field in STOCK_FIELDS:
+            if getattr(self, field) is None:
+                # Filled in, not given: stays out of model_fields_set, so that a sweep point
+                # rebuilt from what was given derives it again (capacity.study_axes).
+                object.__setattr__(self, field, getattr(stock, field))
+        return self
+
+
+def stock_from_config(config: StockConfig) -> RollingStock:
+    """The train of ``[rolling_stock]``: a library entry with its overrides, or custom."""
+    given = {f: getattr(config, f) for f in STOCK_FIELDS if getattr(config, f) is not None}
+    if config.name == "custom":
+        missing = [f for f in STOCK_FIELDS if f not in given]
+        if missing:
+            raise ValueError(f"custom stock needs all of {', '.join(STOCK_FIELDS)}; "
+                             f"missing {', '.join(missing)}")
+        return RollingStock("custom", **given)
+    stock = BUILT_IN_STOCK[config.name](
+        length_m=given.pop("length_m", None),
+        service_decel_mps2=given.pop("service_decel_mps2", None))
+    return dataclasses.replace(stock, **given)
 
 
 class SbdConfig(_Strict):
     """IEEE 1698 parameter overrides (defaults: 001_0580496f3dee73eb.txt §3.2)."""
 
-    overspeed_mps: NonNegativeFloat | None = None
-    reaction_time_s: NonNegativeFloat | None = None
-    runaway_accel_mps2: NonNegativeFloat | None = None
-    runaway_time_s: NonNegativeFloat | None = None
-    propulsion_removal_s: NonNegativeFloat | None = None
-    dead_time_s: NonNegativeFloat | None = None
-    build_up_s: NonNegativeFloat | None = None
+    overspeed_mps: NonNegativeSpeed | None = None
+    reaction_time_s: NonNegativeSeconds | None = None
+    runaway_accel_mps2: NonNegativeAcceleration | None = None
+    runaway_time_s: NonNegativeSeconds | None = None
+    propulsion_removal_s: NonNegativeSeconds | None = None
+    dead_time_s: NonNegativeSeconds | None = None
+    build_up_s: NonNegativeSeconds | None = None
     build_up_fraction: Annotated[float, Field(gt=0, le=1)] | None = None
-    brake_rate_mps2: PositiveFloat | None = None
-    overhang_m: NonNegativeFloat | None = None
+    brake_rate_mps2: PositiveAcceleration | None = None
+    overhang_m: NonNegativeMetres | None = None
 
     def overrides(self) -> dict[str, float]:
         return {k: v for k, v in self.model_dump().items() if v is not None}
 
 
 class TimetableConfig(_Strict):
-    headway_s: PositiveFloat = 180.0
+    """The traffic; ``headway_s`` is only a default, the sweep searches the headway itself."""
+
+    headway_s: PositiveSeconds = 180.0
     trains_per_direction: Annotated[int, Field(ge=1)] = 8
-    dwell_s: NonNegativeFloat = 30.0
+    dwell_s: NonNegativeSeconds = 30.0
     directions: tuple[Literal["up", "down"], ...] = ("up", "down")
     stop_at_stations: bool = True
 
@@ -80,8 +151,8 @@ class FixedBlockConfig(_Strict):
     type: Literal["fixed-block"]
     label: str | None = None
     aspects: Literal[2, 3, 4] = 3
-    block_length_m: PositiveFloat | None = None
-    signal_positions_m: tuple[NonNegativeFloat, ...] | None = None
+    block_length_m: PositiveMetres | None = None
+    signal_positions_m: tuple[NonNegativeMetres, ...] | None = None
 
     @field_validator("signal_positions_m")
     @classmethod
@@ -101,7 +172,7 @@ class FixedBlockConfig(_Strict):
 class MovingBlockConfig(_Strict):
     type: Literal["moving-block-worst-case"]
     label: str | None = None
-    margin_m: NonNegativeFloat = 0.0
+    margin_m: NonNegativeMetres = 0.0
 
 
 class MovingBlockStatisticalConfig(_Strict):
@@ -109,7 +180,7 @@ class MovingBlockStatisticalConfig(_Strict):
 
     type: Literal["moving-block-statistical"]
     label: str | None = None
-    margin_m: NonNegativeFloat = 0.0
+    margin_m: NonNegativeMetres = 0.0
     sbd_config: str = "sbd/thurston_table2.toml"  # relative to the study file
 
 
@@ -118,11 +189,11 @@ class MovingBlockAdhesionConfig(_Strict):
 
     type: Literal["moving-block-adhesion"]
     label: str | None = None
-    margin_m: NonNegativeFloat = 0.0
+    margin_m: NonNegativeMetres = 0.0
     sbd_config: str = "sbd/thurston_table5.toml"  # relative to the study file
     confirmations: Annotated[int, Field(ge=1)] = 2
-    segment_m: PositiveFloat = 50.0
-    rain_start_s: NonNegativeFloat | None = None  # overrides [adhesion] rain_start_s
+    segment_m: PositiveMetres = 50.0
+    rain_start_s: NonNegativeSeconds | None = None  # overrides [adhesion] rain_start_s
 
 
 SCHEME_TYPES = (
@@ -143,8 +214,8 @@ SchemeConfig = Annotated[AnySchemeConfig, Field(discriminator="type")]
 class AdhesionZoneConfig(_Strict):
     """A low-adhesion film on the rail, metres from the first station along the line."""
 
-    start_m: NonNegativeFloat
-    end_m: PositiveFloat
+    start_m: NonNegativeMetres
+    end_m: PositiveMetres
     kind: Literal["lubricated", "leaf"]
     level: Annotated[float, Field(ge=0, le=1)] = 1.0
 
@@ -159,8 +230,8 @@ class AdhesionConfig(_Strict):
     """The ground-truth adhesion of the line and the trains' sensing (capacity.adhesion_field)."""
 
     zones: tuple[AdhesionZoneConfig, ...] = ()
-    rain_start_s: NonNegativeFloat | None = None
-    rain_ramp_s: NonNegativeFloat = 300.0  # 0: a step
+    rain_start_s: NonNegativeSeconds | None = None
+    rain_ramp_s: NonNegativeSeconds = 300.0  # 0: a step
     rain_level: Annotated[float, Field(ge=0, le=1)] = 1.0
     mu_dry: Annotated[float, Field(gt=0, lt=1)] = 0.20
     mu_water: Annotated[float, Field(gt=0, lt=1)] = 0.09
@@ -168,14 +239,39 @@ class AdhesionConfig(_Strict):
     sensor_noise_sd: NonNegativeFloat = 0.02
     quantisation_bits: Annotated[int, Field(ge=1, le=24)] = 8
     observation_noise_sd: NonNegativeFloat = 0.005
-    observe_accel_mps2: PositiveFloat = 0.3
+    observe_accel_mps2: PositiveAcceleration = 0.3
     forgetting_factor: Annotated[float, Field(gt=0, le=1)] = 0.98
 
 
+Seed = Annotated[StrictInt, Field(ge=0)]
+
+
 class SweepConfig(_Strict):
-    coarse_headways_s: tuple[PositiveFloat, ...] = (60.0, 90.0, 120.0, 180.0, 240.0, 360.0)
-    resolution_s: PositiveFloat = 1.0
+    """The headway search of every scheme, at every point of ``axes`` x ``seeds``.
+
+    ``axes`` maps a key path of the study ("network.mas_mps", "schemes[0].block_length_m") to
+    the values it takes, each written as it would be at that key; ``seeds`` (default: the
+    ``[simulation] seed``) repeats every point with each seed (capacity.study_axes).
+    """
+
+    coarse_headways_s: tuple[PositiveSeconds, ...] = (60.0, 90.0, 120.0, 180.0, 240.0, 360.0)
+    resolution_s: PositiveSeconds = 1.0
     tolerance: Annotated[float, Field(gt=0, lt=1)] = 0.02
+    axes: dict[str, tuple[Any, ...]] = Field(default_factory=dict)
+    seeds: Annotated[tuple[Seed, ...], Field(min_length=1)] | None = None
+
+    @field_validator("axes", mode="before")
+    @classmethod
+    def _flat(cls, axes: object) -> object:
+        """TOML dotted keys (``network.mas_mps = [...]`` unquoted) nest: join them again."""
+        return _flat_axes(axes) if isinstance(axes, Mapping) else axes
+
+    @field_validator("seeds")
+    @classmethod
+    def _distinct(cls, seeds: tuple[int, ...] | None) -> tuple[int, ...] | None:
+        if seeds is not None and len(set(seeds)) != len(seeds):
+            raise ValueError("seeds must be distinct")
+        return seeds
 
     @field_validator("coarse_headways_s")
     @classmethod
@@ -187,10 +283,19 @@ class SweepConfig(_Strict):
         return headways_s
 
 
+def _flat_axes(axes: Mapping[Any, Any], prefix: str = "") -> dict[str, Any]:
+    flat: dict[str, Any] = {}
+    for key, values in axes.items():
+        path = f"{prefix}{key}"
+        flat.update(_flat_axes(values, f"{path}.") if isinstance(values, Mapping)
+                    else {path: values})
+    return flat
+
+
 class SimulationConfig(_Strict):
-    step_length_s: Annotated[float, Field(gt=0, le=5)] = 1.0
+    step_length_s: Annotated[Seconds, Field(gt=0, le=5)] = 1.0
     seed: Annotated[int, Field(ge=0)] = 0
-    speed_tolerance_mps: NonNegativeFloat = 0.05
+    speed_tolerance_mps: NonNegativeSpeed = 0.05
     jobs: Annotated[int, Field(ge=1)] | None = None
 
 
@@ -217,13 +322,19 @@ def scheme_label(scheme: AnySchemeConfig) -> str:
     return scheme.label or scheme.type
 
 
+def quoted_key(key: str) -> str:
+    """A key as a path names it: quoted unless it is a plain name (``"network.mas_mps"``)."""
+    return key if key.isidentifier() else f'"{key}"'
+
+
 def _field_path(loc: tuple[int | str, ...]) -> str:
+    """``sweep.axes."network.mas_mps"[1]``: dotted keys, [index], odd keys quoted."""
     parts: list[str] = []
     for item in loc:
         if isinstance(item, int):
             parts.append(f"[{item}]")
         elif item not in SCHEME_TYPES or not parts:
-            parts.append(("." if parts else "") + item)
+            parts.append(("." if parts else "") + quoted_key(item))
     return "".join(parts)
 
 
@@ -254,7 +365,19 @@ def load_study(path: Path) -> Study:
         err = exc.errors()[0]
         raise StudyError(str(path), *described_error(err)) from None
     _check_labels(path, study)
-    return _with_resolved_paths(path, study)
+    study = _with_resolved_paths(path, study)
+    _check_sweep_points(path, study)
+    return study
+
+
+def _check_sweep_points(path: Path, study: Study) -> None:
+    """Every point of ``[sweep] axes`` x seeds validates, so a loaded study's points all build."""
+    from capacity.study_axes import AxisError, sweep_points  # imports this module
+
+    try:
+        sweep_points(study)
+    except AxisError as exc:
+        raise StudyError(str(path), exc.field, exc.problem) from None
 
 
 def _with_resolved_paths(path: Path, study: Study) -> Study:

@@ -5,7 +5,9 @@ the internal junction lanes between edges exactly as SUMO's ``vehicle.getDistanc
 ``route_position_m(getRoadID, getLanePosition) == departPos + getDistance`` for a train on the
 route.  Speed limits and grades are piecewise constant over sections that start at the given
 positions; a grade is in percent, positive uphill in the running direction.  Signals are given by
-the route position of the point a train's front reaches them.
+the route position of the point a train's front reaches them.  Curves are sections of constant
+radius (either hand); their degree of curvature is TTCI's (PBEA v3.3 F3.4.2): the heading change
+in degrees over 100 ft of track, summed as absolute values.
 
 This module is pure (no SUMO imports); ``networks.trackdb`` derives a database from a SUMO network.
 
@@ -25,6 +27,12 @@ This module is pure (no SUMO imports); ``networks.trackdb`` derives a database f
 ((150.0, 11.176),)
 >>> [s.name for s in db.stations_after(251.0)]
 []
+>>> import dataclasses
+>>> curved = dataclasses.replace(db, curvature_sections=(CurveSection(100.0, 200.0, 500.0),))
+>>> round(curved.curvature_deg_per_100ft(150.0), 4), curved.curvature_deg_per_100ft(99.0)
+(3.4928, 0.0)
+>>> round(curved.average_curvature_deg_per_100ft(150.0, 250.0), 4)  # F3.4.2: half on the curve
+1.7464
 """
 
 from __future__ import annotations
@@ -34,8 +42,23 @@ from bisect import bisect_left, bisect_right
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 from itertools import pairwise
+from typing import Final, Protocol
 
-__all__ = ["Station", "TrackDatabase"]
+from capacity.units import M_PER_FT
+
+__all__ = ["CURVATURE_ARC_FT", "CurveSection", "Station", "TrackDatabase", "TrackProfile"]
+
+CURVATURE_ARC_FT: Final = 100.0  # TTCI PBEA v3.3 F3.4.2: degrees turned per 100 ft of track
+
+
+class TrackProfile(Protocol):
+    """What the train physics reads of a track, by route position (STYLE.md §3)."""
+
+    def speed_limit_mps(self, pos_m: float) -> float: ...
+
+    def grade_pct(self, pos_m: float) -> float: ...
+
+    def curvature_deg_per_100ft(self, pos_m: float) -> float: ...
 
 
 @dataclass(frozen=True, slots=True)
@@ -66,6 +89,36 @@ class Station:
     def platform_length_m(self) -> float:
         """Platform length along the route."""
         return self.stop_pos_m - self.platform_start_m
+
+
+@dataclass(frozen=True, slots=True)
+class CurveSection:
+    """A curve of constant ``radius_m`` over route positions ``[start_m, end_m)``, either hand.
+
+    >>> c = CurveSection(0.0, 100.0, radius_m=500.0)
+    >>> round(c.curvature_deg_per_100ft, 4), c.curvature_per_m
+    (3.4928, 0.002)
+    """
+
+    start_m: float
+    end_m: float
+    radius_m: float
+
+    def __post_init__(self) -> None:
+        if not all(math.isfinite(v) for v in (self.start_m, self.end_m, self.radius_m)):
+            raise ValueError(f"curve {self}: values must be finite")
+        if not (self.start_m < self.end_m and self.radius_m > 0.0):
+            raise ValueError(f"curve {self}: needs start_m < end_m and radius_m > 0")
+
+    @property
+    def curvature_per_m(self) -> float:
+        """Curvature 1 / radius (rad per m)."""
+        return 1.0 / self.radius_m
+
+    @property
+    def curvature_deg_per_100ft(self) -> float:
+        """Degree of curvature, TTCI PBEA v3.3 F3.4.2: degrees of heading over 100 ft."""
+        return math.degrees(CURVATURE_ARC_FT * M_PER_FT / self.radius_m)
 
 
 def _check_sections(name: str, starts_m: Sequence[float], values: Sequence[float]) -> None:
@@ -102,7 +155,8 @@ class TrackDatabase:
     ':') SUMO reports while a train's front is on a junction, at the route position where each
     begins (the end of the preceding edge). ``signal_positions_m`` are the route positions of the
     direction's signals in running order (a signal at a node stands at the end of the edge
-    entering it); empty for an unsignalled line.
+    entering it); empty for an unsignalled line. ``curvature_sections`` are the curves in
+    running order, not overlapping; tangent track between them.
     """
 
     direction: str
@@ -117,8 +171,10 @@ class TrackDatabase:
     internal_edges: tuple[str, ...] = ()
     internal_start_m: tuple[float, ...] = ()
     signal_positions_m: tuple[float, ...] = ()
+    curvature_sections: tuple[CurveSection, ...] = ()
     _start_by_edge_m: dict[str, float] = field(init=False, repr=False, compare=False)
     _stop_pos_m: tuple[float, ...] = field(init=False, repr=False, compare=False)
+    _curve_starts_m: tuple[float, ...] = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
         if not self.direction:
@@ -137,10 +193,13 @@ class TrackDatabase:
         _check_sections("grade", self.grade_starts_m, self.grades_pct)
         self._check_stations()
         self._check_signals()
+        self._check_curves()
         starts = dict(zip(self.internal_edges, self.internal_start_m, strict=True))
         starts.update(zip(self.edges, self.edge_start_m, strict=True))
         object.__setattr__(self, "_start_by_edge_m", starts)
         object.__setattr__(self, "_stop_pos_m", tuple(s.stop_pos_m for s in self.stations))
+        curve_starts_m = tuple(c.start_m for c in self.curvature_sections)
+        object.__setattr__(self, "_curve_starts_m", curve_starts_m)
 
     def _check_stations(self) -> None:
         stops = [s.stop_pos_m for s in self.stations]
@@ -156,6 +215,13 @@ class TrackDatabase:
             raise ValueError("signal positions must be strictly increasing (running order)")
         if not all(0.0 <= s <= self.length_m for s in signals_m):  # also rejects NaN
             raise ValueError("signal positions must lie within [0, length_m]")
+
+    def _check_curves(self) -> None:
+        curves = self.curvature_sections
+        if any(b.start_m < a.end_m for a, b in pairwise(curves)):
+            raise ValueError("curvature sections must be in running order and not overlap")
+        if curves and not (curves[0].start_m >= 0.0 and curves[-1].end_m <= self.length_m):
+            raise ValueError("curvature sections must lie within [0, length_m]")
 
     def route_position_m(self, edge_id: str, lane_pos_m: float) -> float:
         """Route position of a point at ``lane_pos_m`` on ``edge_id`` (route or internal edge).
@@ -177,6 +243,30 @@ class TrackDatabase:
         """``(start_m, limit_mps)`` of every speed section starting strictly ahead of ``pos_m``."""
         i = bisect_right(self.speed_starts_m, pos_m)
         return tuple(zip(self.speed_starts_m[i:], self.speed_limits_mps[i:], strict=True))
+
+    def curve_at(self, pos_m: float) -> CurveSection | None:
+        """The curve holding ``pos_m`` (start inclusive, end exclusive), None on tangent track."""
+        i = bisect_right(self._curve_starts_m, pos_m) - 1
+        curve = self.curvature_sections[i] if i >= 0 else None
+        return curve if curve is not None and pos_m < curve.end_m else None
+
+    def curvature_deg_per_100ft(self, pos_m: float) -> float:
+        """Degree of curvature at ``pos_m`` (TTCI PBEA v3.3 F3.4.2); 0 on tangent track."""
+        curve = self.curve_at(pos_m)
+        return 0.0 if curve is None else curve.curvature_deg_per_100ft
+
+    def average_curvature_deg_per_100ft(self, rear_m: float, front_m: float) -> float:
+        """Mean degree of curvature between two positions, TTCI PBEA v3.3 F3.4.2.
+
+        Crv_AVG = sum |heading change| / L_TRAIN * 100 ft: each curve counts by its overlap.
+        """
+        if front_m <= rear_m:
+            return self.curvature_deg_per_100ft(front_m)
+        total = sum(
+            max(0.0, min(c.end_m, front_m) - max(c.start_m, rear_m)) * c.curvature_deg_per_100ft
+            for c in self.curvature_sections
+        )
+        return total / (front_m - rear_m)
 
     def stations_after(self, pos_m: float) -> tuple[Station, ...]:
         """Stations whose stop position is at or ahead of ``pos_m``, in running order."""

@@ -1,9 +1,11 @@
 """Build (and cache) the SUMO network of a corridor with netconvert.
 
 The cache folder is keyed by a hash of the generated plain XML, the netconvert options and the
-SUMO version, so netconvert only runs when one of them changes. The default corridor is the
-dissertation's LRT example (Thurston, §4.2 line of 15 miles with a station each mile; §3.2 and
-Appendix C, 50 mph MAS).
+SUMO version, so netconvert only runs when one of them changes. A corridor with ``curves`` or
+``gradients`` adds ``CHAINAGE_LENGTH_OPTIONS`` (see ``netconvert_options``). A user network
+(``networks.user``) is a ``BuiltNetwork`` too, referencing its files where they are. The default
+corridor is the dissertation's LRT example (Thurston, §4.2 line of 15 miles with a station each
+mile; §3.2 and Appendix C, 50 mph MAS).
 
 >>> default_corridor().n_stations
 16
@@ -15,6 +17,7 @@ from __future__ import annotations
 
 import hashlib
 import importlib.metadata
+import math
 import os
 import subprocess
 import tempfile
@@ -28,12 +31,14 @@ from networks.lrt import CorridorSpec, plain_xml_texts
 
 __all__ = [
     "CACHE_ENV_VAR",
+    "CHAINAGE_LENGTH_OPTIONS",
     "NETCONVERT_OPTIONS",
     "BuiltNetwork",
     "build_network",
     "cache_key",
     "default_cache_dir",
     "default_corridor",
+    "netconvert_options",
     "sumo_version",
 ]
 
@@ -60,23 +65,46 @@ NETCONVERT_OPTIONS: Final = (
 )
 # fmt: on
 
+#: Added for corridors with explicit chainage lengths (curves, gradients): junctions are the
+#: node point, so no edge is cut back where tracks bend and every junction lane stays 0.1 m
+#: (measured: 0.28-0.29 m lanes at 1-degree bends without it); no silent straightening of
+#: tight railway curves; no junction speed limit from the bend (speed_limits say the speeds).
+# fmt: off
+CHAINAGE_LENGTH_OPTIONS: Final = (
+    "--junctions.minimal-shape", "true",
+    "--geometry.min-radius.fix.railways", "false",
+    "--junctions.limit-turn-speed", "-1",
+)
+# fmt: on
+
 
 @dataclass(frozen=True, slots=True)
 class BuiltNetwork:
-    """A built corridor: SUMO net and additional (trainStop) files, routes per direction.
+    """A built network: SUMO net and additional (trainStop) files, routes per direction.
 
-    ``cache_hit`` says whether the net file was reused rather than built by this call.
+    ``spec`` is the generated corridor, None for a user network. ``cache_hit`` says whether the
+    net file was reused rather than built by this call. ``stops`` names, per direction, the
+    trainStop ids its trains serve in running order (a direction left out: every trainStop on
+    its route). ``stop_dwell_s`` maps trainStop ids to their own dwell (others: the study's).
     """
 
     net_file: Path
     additional_file: Path
     routes: dict[str, tuple[str, ...]] = field(compare=False)
-    spec: CorridorSpec
+    spec: CorridorSpec | None
     cache_hit: bool = field(default=False, compare=False)
+    stops: dict[str, tuple[str, ...]] = field(default_factory=dict, compare=False)
+    stop_dwell_s: dict[str, float] = field(default_factory=dict, compare=False)
 
     def __post_init__(self) -> None:
         if not self.routes or any(not edges for edges in self.routes.values()):
             raise ValueError("every direction needs a non-empty route")
+        if not set(self.stops) <= set(self.routes):
+            raise ValueError(
+                f"stops for unknown directions {sorted(set(self.stops) - set(self.routes))}"
+            )
+        if any(not (math.isfinite(d) and d >= 0.0) for d in self.stop_dwell_s.values()):
+            raise ValueError("a dwell must be finite and >= 0 s")
 
 
 def default_corridor() -> CorridorSpec:
@@ -103,14 +131,24 @@ def sumo_version() -> str:
         return str(sumolib.version.gitDescribe())
 
 
+def netconvert_options(spec: CorridorSpec) -> tuple[str, ...]:
+    """``NETCONVERT_OPTIONS``, plus ``CHAINAGE_LENGTH_OPTIONS`` for curves or gradients.
+
+    >>> netconvert_options(default_corridor()) == NETCONVERT_OPTIONS
+    True
+    """
+    extra = CHAINAGE_LENGTH_OPTIONS if spec.chainage_lengths else ()
+    return (*NETCONVERT_OPTIONS, *extra)
+
+
 def cache_key(spec: CorridorSpec) -> str:
     """Hash of the plain XML texts, the netconvert options and the SUMO version."""
-    return _digest(plain_xml_texts(spec)[0])
+    return _digest(plain_xml_texts(spec)[0], netconvert_options(spec))
 
 
-def _digest(texts: dict[str, str]) -> str:
+def _digest(texts: dict[str, str], options: tuple[str, ...]) -> str:
     digest = hashlib.sha256()
-    for part in (*(f"{k}\0{texts[k]}" for k in sorted(texts)), *NETCONVERT_OPTIONS, sumo_version()):
+    for part in (*(f"{k}\0{texts[k]}" for k in sorted(texts)), *options, sumo_version()):
         digest.update(part.encode("utf-8") + b"\0")
     return digest.hexdigest()[:16]
 
@@ -126,7 +164,7 @@ def _write_atomic(path: Path, text: str) -> None:
     os.replace(tmp, path)
 
 
-def _run_netconvert(nod: Path, edg: Path, net: Path) -> None:
+def _run_netconvert(nod: Path, edg: Path, net: Path, options: tuple[str, ...]) -> None:
     """Run netconvert into a temp file beside ``net`` and rename it; RuntimeError on failure."""
     fd, tmp_name = tempfile.mkstemp(dir=net.parent, prefix=f".{net.stem}.", suffix=".net.xml")
     os.close(fd)
@@ -139,7 +177,7 @@ def _run_netconvert(nod: Path, edg: Path, net: Path) -> None:
         str(edg),
         "-o",
         str(tmp),
-        *NETCONVERT_OPTIONS,
+        *options,
     ]
     try:
         result = subprocess.run(command, capture_output=True, text=True, check=False)
@@ -156,7 +194,8 @@ def _run_netconvert(nod: Path, edg: Path, net: Path) -> None:
 def build_network(spec: CorridorSpec, cache_dir: Path | None = None) -> BuiltNetwork:
     """Write the corridor's plain XML into its cache folder and netconvert it if not cached."""
     texts, routes = plain_xml_texts(spec)
-    folder = (cache_dir or default_cache_dir()) / f"{spec.name}-{_digest(texts)}"
+    options = netconvert_options(spec)
+    folder = (cache_dir or default_cache_dir()) / f"{spec.name}-{_digest(texts, options)}"
     folder.mkdir(parents=True, exist_ok=True)
     paths = {k: folder / f"{spec.name}.{k}.xml" for k in texts}
     for key, path in paths.items():
@@ -164,5 +203,7 @@ def build_network(spec: CorridorSpec, cache_dir: Path | None = None) -> BuiltNet
     net = folder / f"{spec.name}.net.xml"
     cache_hit = net.exists()
     if not cache_hit:
-        _run_netconvert(paths["nod"], paths["edg"], net)
-    return BuiltNetwork(net, paths["add"], routes, spec, cache_hit)
+        _run_netconvert(paths["nod"], paths["edg"], net, options)
+    return BuiltNetwork(
+        net, paths["add"], routes, spec, cache_hit, stop_dwell_s=spec.stop_dwell_s()
+    )

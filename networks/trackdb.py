@@ -2,14 +2,30 @@
 
 The SUMO network is the single source of truth: edge and internal-lane lengths (each junction adds
 a ~0.1 m internal lane that counts in ``vehicle.getDistance``), lane speeds for the speed limits,
-lane shape z for the grades, the ``<trainStop>`` elements of the additional file for the
-stations, and the ``rail_signal`` junctions for the signals (at the end of the edge entering
-one). Only the direction's edge list comes from ``BuiltNetwork.routes``, and it is checked against
-the network's connections.
+lane shape z for the grades, lane shapes in plan for the curves, the ``<trainStop>`` elements of
+the additional file for the stations, and the ``rail_signal`` junctions for the signals (at the
+end of the edge entering one). Only the direction's edge list comes from ``BuiltNetwork.routes``,
+and it is checked against the network's connections; ``BuiltNetwork.stops``, if it names the
+direction's stations, must match the trainStops found on the route, in order.
+
+Speeds. A junction lane takes the lowest of its own speed and its neighbours' (netconvert gives
+it the mean of the two edges'), so a lower limit starts where its edge's junction does.
+
+Grades are rise over horizontal run per shape segment. A lane with an explicit ``length`` (its
+length differs from its 3D shape's) has its run scaled by length / 2D shape length: the
+corridor generator states chainage lengths, and the offset "down" track on a curve is longer
+or shorter in plan than the chainage it covers.
+
+Curves (TTCI PBEA v3.3 F3.4.2, Figure F14): the route's shape points in plan, each with its route
+position; the heading change at each point; consecutive points turning the same way by more
+than ``MIN_TURN_RAD`` form one curve, from its first to its last point, with radius = that
+length / the heading turned (exact for the generator's arcs, whose chords end on the arc). A
+lone turning point (a kink) is a curve over half the shorter segment either side of it.
 """
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from collections.abc import Iterator, Sequence
 from dataclasses import dataclass
@@ -18,12 +34,16 @@ from typing import Any, Final
 
 import sumolib
 
-from capacity.track import Station, TrackDatabase
+from capacity.track import CurveSection, Station, TrackDatabase
 from networks.build import BuiltNetwork
 
-__all__ = ["track_database"]
+__all__ = ["MIN_TURN_RAD", "track_database"]
 
 _SAME_VALUE_TOL: Final = 1e-9
+_GRADE_TOL_PCT: Final = 1e-4  # z has 6 decimals: 2e-6 m over a 10 m chord is 2e-5 %
+_EXPLICIT_LENGTH_TOL_M: Final = 1e-3  # lane length vs 3D shape length (6-decimal coordinates)
+_SAME_POINT_M: Final = 1e-6
+MIN_TURN_RAD: Final = 1e-5  # a shape point turning less is on tangent track (6-decimal coordinates)
 
 
 @dataclass(frozen=True, slots=True)
@@ -39,6 +59,29 @@ class _Piece:
     @property
     def internal(self) -> bool:
         return self.edge_id.startswith(":")
+
+    @property
+    def shape_m(self) -> float:
+        """3D length of the shape (SUMO maps lane positions onto it linearly)."""
+        return sum(math.dist(a, b) for a, b in pairwise(self.shape))
+
+    @property
+    def run_scale(self) -> float:
+        """Horizontal metres of route per metre of shape in plan (1 unless length is explicit)."""
+        plan_m = sum(math.dist(a[:2], b[:2]) for a, b in pairwise(self.shape))
+        if plan_m <= 0.0 or abs(self.length_m - self.shape_m) <= _EXPLICIT_LENGTH_TOL_M:
+            return 1.0
+        return self.length_m / plan_m
+
+    def points(self) -> Iterator[tuple[float, tuple[float, float, float]]]:
+        """(route position, shape point) of every shape point."""
+        shape_m = self.shape_m
+        scale = self.length_m / shape_m if shape_m > 0.0 else 0.0
+        along_m = 0.0
+        for k, point in enumerate(self.shape):
+            if k:
+                along_m += math.dist(self.shape[k - 1], point)
+            yield self.start_m + along_m * scale, point
 
 
 def _only_lane(sumo_net: Any, edge_id: str) -> Any:
@@ -87,8 +130,10 @@ def _pieces(sumo_net: Any, route: Sequence[str]) -> list[_Piece]:
     return pieces
 
 
-def _merged(sections: Sequence[tuple[float, float]]) -> tuple[tuple[float, ...], tuple[float, ...]]:
-    """Drop sections that repeat the previous value or start where the previous one does.
+def _merged(
+    sections: Sequence[tuple[float, float]], tol: float = _SAME_VALUE_TOL
+) -> tuple[tuple[float, ...], tuple[float, ...]]:
+    """Drop sections that repeat the previous value (within ``tol``) or start where it does.
 
     >>> _merged([(0.0, 1.0), (5.0, 1.0), (7.0, 2.0), (7.0, 3.0)])
     ((0.0, 7.0), (1.0, 3.0))
@@ -98,7 +143,7 @@ def _merged(sections: Sequence[tuple[float, float]]) -> tuple[tuple[float, ...],
     for start_m, value in sections:
         if starts and start_m <= starts[-1]:
             values[-1] = value
-        elif not values or abs(value - values[-1]) > _SAME_VALUE_TOL:
+        elif not values or abs(value - values[-1]) > tol:
             starts.append(start_m)
             values.append(value)
     return tuple(starts), tuple(values)
@@ -108,18 +153,96 @@ def _grade_sections(pieces: Sequence[_Piece]) -> Iterator[tuple[float, float]]:
     """(start_m, grade_pct) per shape segment; zero-length segments (junctions) are skipped.
 
     Positions along a shape are scaled to the lane length SUMO uses (the 3D shape length unless
-    the edge had an explicit length).
+    the edge had an explicit length); runs as the module docstring says.
     """
     for p in pieces:
-        segments = list(pairwise(p.shape))
-        shape_m = sum(math.dist(a, b) for a, b in segments)
-        scale = p.length_m / shape_m if shape_m > 0.0 else 0.0
-        along_m = 0.0
-        for a, b in segments:
-            run_m = math.dist(a[:2], b[:2])
+        run_scale = p.run_scale
+        for (pos_m, a), (_, b) in pairwise(p.points()):
+            run_m = math.dist(a[:2], b[:2]) * run_scale
             if run_m > 0.0:
-                yield p.start_m + along_m * scale, 100.0 * (b[2] - a[2]) / run_m
-            along_m += math.dist(a, b)
+                yield pos_m, 100.0 * (b[2] - a[2]) / run_m
+
+
+def _speed_sections(pieces: Sequence[_Piece]) -> list[tuple[float, float]]:
+    """(start_m, speed_mps) per piece; a junction lane takes the lowest of it and its neighbours."""
+    sections = []
+    for k, p in enumerate(pieces):
+        near = pieces[max(k - 1, 0) : k + 2] if p.internal else [p]
+        sections.append((p.start_m, min(q.speed_mps for q in near)))
+    return sections
+
+
+@dataclass(frozen=True, slots=True)
+class _PlanPoint:
+    """A distinct shape point in plan: the route positions where the route reaches and leaves it
+    (they differ at a junction, whose 0.1 m lane has no extent)."""
+
+    first_m: float
+    last_m: float
+    x_m: float
+    y_m: float
+
+
+def _plan_points(pieces: Sequence[_Piece]) -> list[_PlanPoint]:
+    """The route's distinct shape points in plan, in running order."""
+    points: list[_PlanPoint] = []
+    for p in pieces:
+        for pos_m, (x, y, _) in p.points():
+            if points and math.dist((points[-1].x_m, points[-1].y_m), (x, y)) <= _SAME_POINT_M:
+                points[-1] = dataclasses.replace(points[-1], last_m=pos_m)
+            else:
+                points.append(_PlanPoint(pos_m, pos_m, x, y))
+    return points
+
+
+def _turns_rad(points: Sequence[_PlanPoint]) -> list[float]:
+    """Heading change at each inner point (+ left), wrapped to [-pi, pi)."""
+    headings = [math.atan2(b.y_m - a.y_m, b.x_m - a.x_m) for a, b in pairwise(points)]
+    return [(h1 - h0 + math.pi) % (2.0 * math.pi) - math.pi for h0, h1 in pairwise(headings)]
+
+
+def _curve_sections(pieces: Sequence[_Piece]) -> tuple[CurveSection, ...]:
+    """Curves of the route (module docstring); ``turns[k]`` is at ``points[k + 1]``."""
+    points = _plan_points(pieces)
+    turns = _turns_rad(points)
+    curves: list[CurveSection] = []
+    i = 0
+    while i < len(turns):
+        if abs(turns[i]) <= MIN_TURN_RAD:
+            i += 1
+            continue
+        j = i
+        while (
+            j + 1 < len(turns) and abs(turns[j + 1]) > MIN_TURN_RAD and turns[j + 1] * turns[i] > 0
+        ):
+            j += 1
+        first, last = points[i + 1], points[j + 1]
+        start_m, end_m = first.last_m, last.first_m
+        if j == i:  # a kink
+            before_m, after_m = (
+                first.first_m - points[i].last_m,
+                points[i + 2].first_m - first.last_m,
+            )
+            half_m = min(before_m, after_m) / 2.0
+            start_m, end_m = first.first_m - half_m, first.last_m + half_m
+        turned_rad = sum(abs(t) for t in turns[i : j + 1])
+        curves.append(CurveSection(start_m, end_m, radius_m=(end_m - start_m) / turned_rad))
+        i = j + 1
+    return tuple(curves)
+
+
+def _served(stations: tuple[Station, ...], stops: tuple[str, ...] | None) -> tuple[Station, ...]:
+    """The stations named by ``stops`` (all if None); they must be on the route, in order."""
+    if stops is None:
+        return stations
+    by_id = {s.station_id: s for s in stations}
+    missing = [s for s in stops if s not in by_id]
+    if missing:
+        raise ValueError(f"trainStops {missing} are not on the route")
+    served = tuple(by_id[s] for s in stops)
+    if list(served) != sorted(served, key=lambda s: s.stop_pos_m):
+        raise ValueError(f"trainStops {list(stops)} are not in running order")
+    return served
 
 
 def _stations(
@@ -171,8 +294,9 @@ def track_database(net: BuiltNetwork, direction: str) -> TrackDatabase:
     pieces = _pieces(sumo_net, net.routes[direction])
     normal = [p for p in pieces if not p.internal]
     internal = [p for p in pieces if p.internal]
-    speed_starts, speeds = _merged([(p.start_m, p.speed_mps) for p in pieces])
-    grade_starts, grades = _merged(list(_grade_sections(pieces)) or [(0.0, 0.0)])
+    speed_starts, speeds = _merged(_speed_sections(pieces))
+    grade_starts, grades = _merged(list(_grade_sections(pieces)) or [(0.0, 0.0)], _GRADE_TOL_PCT)
+    stations = _stations(str(net.additional_file), sumo_net, {p.edge_id: p.start_m for p in normal})
     return TrackDatabase(
         direction=direction,
         edges=tuple(p.edge_id for p in normal),
@@ -182,10 +306,9 @@ def track_database(net: BuiltNetwork, direction: str) -> TrackDatabase:
         speed_limits_mps=speeds,
         grade_starts_m=(0.0, *grade_starts[1:]),
         grades_pct=grades,
-        stations=_stations(
-            str(net.additional_file), sumo_net, {p.edge_id: p.start_m for p in normal}
-        ),
+        stations=_served(stations, net.stops.get(direction)),
         internal_edges=tuple(p.edge_id for p in internal),
         internal_start_m=tuple(p.start_m for p in internal),
         signal_positions_m=_signal_positions_m(sumo_net, normal),
+        curvature_sections=_curve_sections(pieces),
     )

@@ -15,7 +15,10 @@ from capacity.cli import main
 from capacity.ieee1698 import sbd_distance_m
 from capacity.runspec import RunSpec, run_spec, sbd_of
 from capacity.study import QUICKSTART, Study
-from capacity.sweep import plans_of, run_study
+from capacity.engine import Engine, run_study
+from capacity.executors import LocalExecutor
+from capacity.runstore import RunStore
+from capacity.sweep import plans_of
 from traci_control.schemes import FixedBlock, FloatArray
 from traci_control.simulation import Simulation, make_scheme, run, sumo_session
 
@@ -119,7 +122,9 @@ def test_moving_block_plain_track_matches_appendix_c(tmp_path: Path) -> None:
                               "resolution_s": 1.0, "tolerance": 0.01},
                        simulation={"jobs": 2})
     study = study.model_copy(update={"schemes": study.schemes[1:]})
-    (result,) = run_study(study, tmp_path, progress=lambda _: None)
+    engine = Engine(RunStore(tmp_path), LocalExecutor(2), "test", progress=lambda _: None,
+                    report_runs=False)
+    ((_point, result),) = run_study(study, engine).results
     sbd_m = float(sbd_distance_m(study.network.mas_mps, sbd_of(study)))
     analytic_s = (study.rolling_stock.length_m + sbd_m) / study.network.mas_mps
     assert result.status == "ok"
@@ -151,23 +156,25 @@ def test_capacity_run_end_to_end(tmp_path: Path) -> None:
     assert (out / "headway.png").stat().st_size > 10_000
     sbd = pd.read_csv(out / "sbd_breakdown.csv").set_index("part")
     assert sbd.loc["total", "distance_ft"] == pytest.approx(3530.0, rel=0.005)  # §3.2 eq 6
-    assert (out / "runs" / "fixed-block" / "unimpeded" / "passages.csv").is_file()
-    assert not list(tmp_path.glob(".out.partial-*"))
+    runs = pd.read_csv(out / "runs.csv")
+    unimpeded = runs[(runs["scheme"] == "fixed-block") & (runs["purpose"] == "unimpeded")]
+    (key,) = unimpeded["key"]
+    assert (out / "runs" / key / "passages.csv").is_file()
 
 
 def test_sbd_assuming_more_braking_than_the_train_has_is_caught(
         tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
-    """An SBD braking at 6 m/s² lets the curve outrun the train's brakes: exit 1, no output."""
+    """An SBD braking at 6 m/s² lets the curve outrun the train's brakes: exit 1, logged."""
     code, out = run_cli(tmp_path,
         'name = "unsafe"\n[network]\nn_stations = 3\n[timetable]\ntrains_per_direction = 3\n'
         '[sbd]\nbrake_rate_mps2 = 6.0\nreaction_time_s = 0.0\n'
         '[[schemes]]\ntype = "moving-block-worst-case"\n'
         '[sweep]\ncoarse_headways_s = [30.0, 60.0]\n[simulation]\njobs = 1\n')
     assert code == 1
-    message = capsys.readouterr().err
-    assert message.startswith("capacity: safety violation: run moving-block-worst-case")
-    assert "permitted speed" in message or "movement authority" in message
-    assert not out.exists() and not list(tmp_path.glob(".out.partial-*"))
+    assert "run(s) failed" in capsys.readouterr().err
+    logs = [p.read_text() for p in (out / "runs").glob("*.failed/error.log")]
+    assert logs and all("SafetyViolation" in log for log in logs)
+    assert all("permitted speed" in log or "movement authority" in log for log in logs)
 
 
 def test_fixed_block_blocks_are_the_network_signals() -> None:

@@ -2,20 +2,27 @@
 
 from __future__ import annotations
 
+import math
 from pathlib import Path
+from typing import get_args
 
 import pytest
 
 from capacity.errors import StudyError
+from capacity.stock import BUILT_IN_STOCK, RollingStock, lrv
 from capacity.study import (
     QUICKSTART,
+    STOCK_FIELDS,
     FixedBlockConfig,
     MovingBlockAdhesionConfig,
     MovingBlockConfig,
     MovingBlockStatisticalConfig,
+    StockConfig,
+    StockName,
     Study,
     load_study,
     scheme_label,
+    stock_from_config,
 )
 
 ONE_SCHEME = '[[schemes]]\ntype = "fixed-block"\n'
@@ -114,8 +121,17 @@ def test_minimal_study_takes_the_defaults() -> None:
         pytest.param('[[schemes]]\ntype = "moving-block-worst-case"\nmargin_m = -1.0\n',
                      "schemes[0].margin_m", ["greater than or equal to 0"], id="negative margin"),
         pytest.param('name = "no schemes"\n', "schemes", ["required"], id="no schemes"),
-        pytest.param('[timetable]\nheadway_s = "3 min"\n' + ONE_SCHEME,
-                     "timetable.headway_s", ["number"], id="text for a number"),
+        pytest.param('[timetable]\nheadway_s = "three minutes"\n' + ONE_SCHEME,
+                     "timetable.headway_s", ["number", "min"], id="text for a number"),
+        pytest.param('[timetable]\nheadway_s = "3 m"\n' + ONE_SCHEME,
+                     "timetable.headway_s", ["length, not a time", "min"], id="metres for a time"),
+        pytest.param('[rolling_stock]\nname = "tgv"\n' + ONE_SCHEME,
+                     "rolling_stock.name", ["'tgv'", "'emu'", "'custom'"], id="unknown stock"),
+        pytest.param('[rolling_stock]\nname = "custom"\nlength_m = 100.0\n' + ONE_SCHEME,
+                     "rolling_stock", ["missing max_accel_mps2", "mass_kg"], id="custom, partial"),
+        pytest.param('[rolling_stock]\nname = "emu"\nemergency_decel_mps2 = "0.5 m/s^2"\n'
+                     + ONE_SCHEME, "rolling_stock", ["emergency_decel_mps2 (0.5)", ">="],
+                     id="emergency below service"),
     ],
 )
 def test_bad_input_names_file_and_field(
@@ -163,3 +179,113 @@ def test_undecodable_file(tmp_path: Path) -> None:
     path.write_bytes('name = "Zürich"\n'.encode("latin-1") + ONE_SCHEME.encode())
     err = study_error(path)
     assert str(err).startswith(f"{path}: cannot read: ")
+
+
+def test_quickstart_with_units_is_the_same_study(tmp_path: Path) -> None:
+    """The quickstart's SI numbers written with their units give an identical study."""
+    text = QUICKSTART.read_text(encoding="utf-8")
+    for si, with_unit in [("1609.344", '"1 mi"'), ("22.352", '"50 mph"'),
+                          ("243.84", '"800 ft"'), ("1200.0", '"1.2 km"'),
+                          ("rain_ramp_s = 300.0", 'rain_ramp_s = "5 min"')]:
+        assert si in text
+        text = text.replace(si, with_unit, 1)
+    path = write(tmp_path, text)
+    (tmp_path / "sbd").symlink_to(QUICKSTART.parent / "sbd")
+    assert load_study(path).model_dump() == load_study(QUICKSTART).model_dump()
+
+
+def test_plain_numbers_unchanged() -> None:
+    """A plain number, or a string pydantic reads as one, is taken as SI exactly as before."""
+    for value in (22.352, 22, "22.352"):
+        study = Study.model_validate({"network": {"mas_mps": value},
+                                      "schemes": [{"type": "fixed-block"}]})
+        assert study.network.mas_mps == float(value)
+
+
+# -- rolling stock library ------------------------------------------------------------------
+
+
+def test_stock_names_are_the_library() -> None:
+    """[rolling_stock] name takes every library entry, and "custom"."""
+    assert set(get_args(StockName)) == {*BUILT_IN_STOCK, "custom"}
+
+
+@pytest.mark.parametrize("name", list(BUILT_IN_STOCK))
+def test_library_entry_takes_the_two_overrides(name: str) -> None:
+    """Every entry accepts length_m and service_decel_mps2 (runspec calls it so)."""
+    default = BUILT_IN_STOCK[name]()
+    stock = BUILT_IN_STOCK[name](length_m=default.length_m * 2, service_decel_mps2=0.5)
+    assert stock.length_m == default.length_m * 2
+    assert stock.service_decel_mps2 == 0.5
+    assert stock.emergency_decel_mps2 >= 0.5
+    assert stock.mass_kg > default.mass_kg  # more cars
+
+
+@pytest.mark.parametrize("name", list(BUILT_IN_STOCK))
+def test_config_is_filled_from_the_library(name: str) -> None:
+    """A library name alone gives its train, every value filled in; stock_from_config agrees."""
+    config = StockConfig.model_validate({"name": name})
+    stock = stock_from_config(config)
+    assert stock == BUILT_IN_STOCK[name]()
+    assert all(getattr(config, f) == getattr(stock, f) for f in STOCK_FIELDS)
+    assert config.model_fields_set == {"name"}  # filled in, not given
+
+
+def test_lrv_is_the_dissertation_train() -> None:
+    """The default LRV: 800 ft (Appendix C), 2 mphps (§3.2 D), 0.88 mphps service (§3.2 H+I)."""
+    config = Study.model_validate({"schemes": [{"type": "fixed-block"}]}).rolling_stock
+    assert stock_from_config(config) == lrv()
+    assert config.length_m == 243.84
+    assert config.max_accel_mps2 == pytest.approx(0.89408)
+    assert config.service_decel_mps2 == pytest.approx(0.3933952)
+
+
+def test_emu_is_the_stated_assumption() -> None:
+    """The generic 4-car EMU: 97 m, 1.0 / 0.9 / 1.3 m/s^2, 180 t."""
+    assert BUILT_IN_STOCK["emu"]() == RollingStock("emu", 97.0, 1.0, 0.9, 1.3, 180_000.0)
+
+
+def test_manifest_braking_follows_f311_table_f1() -> None:
+    """Manifest freight: Table F1 shoe forces x F3.5.4 friction (PBEA v3.3), by hand."""
+    # 70 cars x 4 axles, 70 % loaded: F_B,NOM = 280 (5870 x 0.7 + 5044 x 0.3) lbf
+    f_nom_lbf = 280 * (5870 * 0.7 + 5044 * 0.3)
+    w_lb = (70 * (0.7 * 110 + 0.3 * 30) + 2 * 208) * 2000  # cars + two 208 t locomotives
+    eff_64 = 1.14 - 8.97 / 64  # F3.3.5
+    bcp_emergency = 90 * 6 / 7  # F3.3.2.7: AR + ER + BC equalise from 90 psi
+    eff_e = 1.14 - 8.97 / bcp_emergency
+    stock = BUILT_IN_STOCK["manifest-freight"]()
+    g = 9.80665
+    assert stock.service_decel_mps2 == pytest.approx(f_nom_lbf * eff_64 * 0.255 / w_lb * g,
+                                                     rel=1e-12)
+    assert stock.emergency_decel_mps2 == pytest.approx(
+        f_nom_lbf * bcp_emergency / 64 * eff_e * 0.255 / w_lb * g, rel=1e-12)
+    assert stock.length_m == pytest.approx((2 * 74 + 70 * 60) * 0.3048)
+
+
+@pytest.mark.parametrize("name", ["unit-freight", "unit-aluminum-coal", "manifest-freight",
+                                  "intermodal-freight"])
+def test_freight_is_plausible(name: str) -> None:
+    """Freight trains: long, heavy, slow to accelerate, braking 0.2-0.6 m/s^2."""
+    stock = BUILT_IN_STOCK[name]()
+    assert 1000 < stock.length_m < 2000
+    assert 5e6 < stock.mass_kg < 2e7
+    assert 0.03 < stock.max_accel_mps2 < 0.2
+    assert 0.2 < stock.service_decel_mps2 < stock.emergency_decel_mps2 < 0.6
+
+
+def test_custom_stock_with_units() -> None:
+    """A custom train takes all five values, units allowed."""
+    config = StockConfig.model_validate({
+        "name": "custom", "length_m": "400 ft", "max_accel_mps2": "1.5 mphps",
+        "service_decel_mps2": "2 mphps", "emergency_decel_mps2": "3 mphps",
+        "mass_kg": "120 t"})
+    stock = stock_from_config(config)
+    assert stock == RollingStock("custom", 121.92, 0.67056, 0.89408, 1.34112, 120_000.0)
+
+
+def test_library_overrides_of_any_value() -> None:
+    """A library train takes overrides; a new length re-derives the mass."""
+    config = StockConfig.model_validate({"name": "lrv", "length_m": 2 * 243.84,
+                                         "max_accel_mps2": 1.0})
+    assert config.max_accel_mps2 == 1.0
+    assert math.isclose(config.mass_kg or 0.0, 2 * lrv().mass_kg)

@@ -96,6 +96,8 @@ class Controller:
         self._adhesion = adhesion
         self._adhesion_tables = adhesion_tables
         self.adhesion_limited_steps = 0
+        self.trajectories: list[tuple[str, str, float, float, float, float, float, float]] | None
+        self.trajectories = None  # a list when the run records them (record_trajectories)
         self._station = ServiceBrakingModel(rules.service_decel_mps2, rules.dt_s)
         self._stops = {d: tuple(s.stop_pos_m for s in t.stations) for d, t in tracks.items()}
         self._trains: dict[str, ControlledTrain] = {}
@@ -226,6 +228,9 @@ class Controller:
         permitted, ma_binding = self._permitted_mps(train, front_m, tail_m, ma_m)
         train.ma_m, train.permitted_mps = ma_m, permitted
         self._track_approach(train, ma_binding, front_m, tail_m, speed_mps, ma_m, time_s)
+        if self.trajectories is not None:
+            self.trajectories.append((train.vehicle_id, train.direction, time_s, front_m, tail_m,
+                                      speed_mps, permitted, ma_m))
         sumo_api.set_speed(train.vehicle_id, permitted)
 
     def _permitted_mps(

@@ -189,8 +189,11 @@ def _controller(
         rng = np.random.default_rng(spec.seed)
         adhesion = AdhesionLoop(spec.adhesion, tracks, spec.stock.emergency_decel_mps2,
                                 spec.scheme.map_rules, rng)
-    return Controller(tracks, schemes, make_authority(spec), rules, adhesion,
-                      spec.scheme.adhesion_tables)
+    controller = Controller(tracks, schemes, make_authority(spec), rules, adhesion,
+                            spec.scheme.adhesion_tables)
+    if spec.record_trajectories:
+        controller.trajectories = []
+    return controller
 
 
 def _check_collisions(time_s: float) -> None:
@@ -231,4 +234,5 @@ def _records(
         approaches=tuple(a for t in trains for a in t.approaches),
         adhesion_limited_steps=controller.adhesion_limited_steps,
         observations=controller.adhesion_observations,
+        trajectories=tuple(controller.trajectories or ()),
     )

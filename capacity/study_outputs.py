@@ -1,0 +1,205 @@
+"""A finished study's charts, UIC 406 occupancy and HTML report (``capacity run`` writes them).
+
+The charts use the tables of capacity.results; the Marey and speed-distance charts and the
+occupancy use the *report runs* (one per scheme of the first sweep point, at its minimum
+headway, with trajectories).  The track (signals, stations) comes from the built SUMO network
+through the track database, as the simulation saw it.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass
+from datetime import UTC, datetime
+from pathlib import Path
+from typing import Final
+
+import numpy as np
+import pandas as pd
+
+from capacity import charts
+from capacity.blocking import (
+    approach_blocks_of,
+    blocking_stairs,
+    moving_block_stairs,
+    occupancy,
+    trains_in_window,
+)
+from capacity.engine import StudyResult
+from capacity.html_report import ReportData, chart_from_file, runtime_versions, write_report
+from capacity.ieee1698 import SbdCurve
+from capacity.runspec import (
+    MAX_SPEED_FACTOR,
+    SchemePlan,
+    adhesion_setup,
+    corridor_for,
+    sbd_of,
+    stock_of,
+)
+from capacity.study import Study
+from capacity.study_axes import SweepPoint
+from capacity.track import TrackDatabase
+from networks.build import build_network
+from networks.trackdb import track_database
+
+OCCUPANCY_WINDOW_S: Final = 3600.0  # UIC 406: the hour of the timetable that is compressed
+MOVING_BLOCK_SEGMENT_M: Final = 50.0
+
+
+@dataclass(frozen=True, slots=True)
+class _Scheme:
+    plan: SchemePlan
+    tracks: dict[str, TrackDatabase]
+    trajectories: pd.DataFrame
+
+
+def _schemes(study: Study, point: SweepPoint, result: StudyResult) -> list[_Scheme]:
+    plans = [r.plan for p, r in result.results if p is point]
+    out = []
+    for plan in plans:
+        net = build_network(corridor_for(point.study, plan))
+        tracks: dict[str, TrackDatabase] = {
+            d: track_database(net, d) for d in study.timetable.directions
+        }
+        key = result.report_runs.get((point.label, plan.label))
+        frame = result.records[key].trajectory_frame() if key in result.records else pd.DataFrame()
+        out.append(_Scheme(plan, tracks, frame))
+    return out
+
+
+def _blocks(scheme: _Scheme) -> dict[str, tuple[float, ...]] | None:
+    if scheme.plan.kind != "fixed-block":
+        return None
+    return {d: (*t.signal_positions_m, t.length_m) for d, t in scheme.tracks.items()}
+
+
+def stations_frame(tracks: dict[str, TrackDatabase]) -> pd.DataFrame:
+    rows = [(d, i, s.name, s.stop_pos_m) for d, t in tracks.items()
+            for i, s in enumerate(t.stations)]
+    return pd.DataFrame(rows, columns=list(charts.STATION_COLUMNS))
+
+
+def sbd_curves(study: Study, plans: Sequence[SchemePlan]) -> pd.DataFrame:
+    """Distance each scheme keeps against speed (the SBD; fixed block: service braking)."""
+    top_mps = study.network.mas_mps * MAX_SPEED_FACTOR
+    speeds = np.linspace(0.0, top_mps, 60)
+    frames = []
+    for plan in plans:
+        label = "SBD"
+        if plan.sbd_table is not None:
+            v, d = np.array(plan.sbd_table.speeds_mps), np.array(plan.sbd_table.distances_m)
+        elif plan.adhesion_tables is not None:
+            setup = adhesion_setup(study.adhesion, plan)
+            mu = setup.field.mu_at(-math.inf, math.inf) if setup is not None else 0.2
+            table = plan.adhesion_tables.for_mu(mu)
+            v, d = np.array(table.speeds_mps), np.array(table.distances_m)
+            label = f"SBD at adhesion {mu:.3f}"
+        elif plan.kind == "moving-block-worst-case":
+            curve = SbdCurve.from_parameters(sbd_of(study), top_mps)
+            v, d = curve.speeds_mps, curve.distances_m + plan.margin_m
+        else:
+            v, d = speeds, speeds**2 / (2.0 * stock_of(study).service_decel_mps2)
+            label = "service braking distance"
+        frames.append(pd.DataFrame({"scheme": plan.label, "speed_mps": v, "sbd_m": d,
+                                    "label": label}))
+    return pd.concat(frames, ignore_index=True)
+
+
+def occupancy_pct(study: Study, scheme: _Scheme, direction: str) -> float:
+    """UIC 406 occupancy of the report run's first hour on one direction, in %."""
+    traj = scheme.trajectories
+    if traj.empty:
+        return math.nan
+    traj = traj[traj["direction"] == direction]
+    blocks = _blocks(scheme)
+    if blocks is None:
+        stairs = moving_block_stairs(traj, MOVING_BLOCK_SEGMENT_M,
+                                     stock_of(study).service_decel_mps2)
+    else:
+        stairs = blocking_stairs(traj, blocks, approach_blocks_of(scheme.plan.aspects))
+    start_s = float(traj["time_s"].min())
+    return occupancy(trains_in_window(stairs, start_s, start_s + OCCUPANCY_WINDOW_S),
+                     OCCUPANCY_WINDOW_S)
+
+
+def with_occupancy(study: Study, result: StudyResult, summary: pd.DataFrame) -> pd.DataFrame:
+    """The summary with ``occupancy_pct`` (UIC 406, first direction) for the first point."""
+    point = result.points[0]
+    direction = study.timetable.directions[0]
+    values = {s.plan.label: occupancy_pct(study, s, direction)
+              for s in _schemes(study, point, result)}
+    first = summary["point"] == point.label
+    summary = summary.copy()
+    summary["occupancy_pct"] = np.where(first, summary["scheme"].map(values), np.nan)
+    return summary
+
+
+def write_charts(study: Study, result: StudyResult, frames: dict[str, pd.DataFrame],
+                 folder: Path) -> list[tuple[str, Path, str]]:
+    """Every chart of the study; (title, file, caption) in report order."""
+    folder.mkdir(parents=True, exist_ok=True)
+    point = result.points[0]
+    schemes = _schemes(study, point, result)
+    summary, sweep = frames["summary"], frames["sweep"]
+    curves = sbd_curves(point.study, [s.plan for s in schemes])
+    first_summary = summary[summary["point"] == point.label]
+    written = [
+        ("Minimum headway per scheme", charts.min_headway_chart(
+            first_summary, schemes[0].plan.label, folder / "min_headway.png"),
+         f"gain in capacity over {schemes[0].plan.label}"),
+        ("Run time against scheduled headway", charts.run_time_chart(
+            sweep, summary, folder / "run_time.png", tolerance=study.sweep.tolerance),
+         "the knee is the minimum headway (Thurston Figure 14)"),
+        ("TPH against line speed", charts.tph_vs_speed_chart(
+            summary, stock_of(study).length_m, curves, folder / "tph_vs_speed.png",
+            mas_mps=study.network.mas_mps),
+         "simulated points and the Appendix C curves (Figure 4 generalised)"),
+        ("SBD against speed", charts.sbd_vs_speed_chart(curves, folder / "sbd_vs_speed.png"),
+         "the distance each scheme's on-board model keeps"),
+    ]
+    written += _track_charts(study, schemes, folder)
+    return written
+
+
+def _track_charts(study: Study, schemes: list[_Scheme],
+                  folder: Path) -> list[tuple[str, Path, str]]:
+    direction = study.timetable.directions[0]
+    decel = stock_of(study).service_decel_mps2
+    out = []
+    for s in schemes:
+        if s.trajectories.empty:
+            continue
+        traj = s.trajectories
+        start_s = float(traj["time_s"].min())
+        end_s = min(start_s + OCCUPANCY_WINDOW_S, float(traj["time_s"].max()))
+        stations = stations_frame(s.tracks)
+        out.append((f"Time-distance: {s.plan.label}", charts.marey_chart(
+            traj, _blocks(s), stations, start_s, end_s, direction,
+            folder / f"marey_{s.plan.label}.png", service_decel_mps2=decel,
+            approach_blocks=approach_blocks_of(s.plan.aspects)),
+            f"{direction}, first hour of the run at the minimum headway"))
+        trains = sorted(traj.loc[traj["direction"] == direction, "train"].unique())
+        train = trains[len(trains) // 2]
+        out.append((f"Speed-distance: {s.plan.label}, {train}", charts.speed_distance_chart(
+            traj, train, folder / f"speed_{s.plan.label}.png", stations=stations),
+            "speed and the permitted (supervision) speed"))
+    return out
+
+
+def write_html(path: Path, study_file: Path, study: Study, summary: pd.DataFrame,
+               chart_files: list[tuple[str, Path, str]], tables: dict[str, pd.DataFrame],
+               seeds: tuple[int, ...], wall_s: float) -> Path:
+    """The self-contained report.html."""
+    data = ReportData(
+        title=f"{study.name}: capacity study",
+        study_toml=study_file.read_text(encoding="utf-8"),
+        summary=summary,
+        charts=tuple(chart_from_file(p, title, caption) for title, p, caption in chart_files),
+        versions=runtime_versions(),
+        seeds=seeds,
+        wall_s=wall_s,
+        created=datetime.now(UTC).isoformat(timespec="seconds"),
+        tables=tables,
+    )
+    return write_report(path, data)

@@ -1,0 +1,126 @@
+"""``capacity run``: a validated study -> runs -> tables, charts, report in its output folder.
+
+The output folder keeps ``runs/<key>/`` between invocations (capacity.runstore), so an
+interrupted study resumes; tables, charts, ``metadata.json`` and ``report.html`` are rewritten
+at the end of every complete invocation, each file atomically.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import importlib.metadata
+import json
+import os
+import tempfile
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+import pandas as pd
+
+from capacity.charts import headway_chart
+from capacity.engine import Engine, StudyResult, run_study
+from capacity.errors import StudyError
+from capacity.executors import DaskExecutor, Executor, LocalExecutor
+from capacity.ieee1698 import sbd_breakdown
+from capacity.report import sbd_frame
+from capacity.results import tables, write_tables
+from capacity.runspec import corridor_for, corridor_of, sbd_of
+from capacity.runstore import RunStore
+from capacity.study import Study
+from capacity.study_axes import sweep_points
+from capacity.study_outputs import with_occupancy, write_charts, write_html
+from capacity.sweep import plans_of
+from networks.build import build_network, sumo_version
+
+
+@dataclass(frozen=True, slots=True)
+class Outcome:
+    summary: pd.DataFrame
+    failed_runs: int
+    wall_s: float
+
+
+def versions() -> str:
+    """The software a run's result depends on, for run keys and the report."""
+    return (f"railway-capacity {importlib.metadata.version('railway-capacity')}, "
+            f"SUMO {sumo_version()}")
+
+
+def check_networks(path: Path, study: Study) -> int:
+    """Build (or find cached) every network the study needs; the count of distinct ones."""
+    nets: set[Path] = set()
+    for point in sweep_points(study):
+        try:
+            corridors = [corridor_of(point.study)]
+        except ValueError as exc:
+            raise StudyError(str(path), "network", str(exc)) from None
+        for i, plan in enumerate(plans_of(point.study)):
+            try:
+                corridors.append(corridor_for(point.study, plan))
+            except ValueError as exc:
+                key = "block_length_m" if plan.signal_positions_m is None else "signal_positions_m"
+                raise StudyError(str(path), f"schemes[{i}].{key}", str(exc)) from None
+        nets.update(build_network(c).net_file for c in corridors)
+    return len(nets)
+
+
+def executor_for(study: Study, jobs: int | None, dask: str | None) -> Executor:
+    """Dask when a scheduler address is given, else local processes (all cores by default)."""
+    if dask is not None:
+        return DaskExecutor(dask)
+    return LocalExecutor(jobs or study.simulation.jobs or os.cpu_count() or 1)
+
+
+def run(path: Path, study: Study, out_dir: Path, executor: Executor, force: bool) -> Outcome:
+    """Every run of the study (finished ones reused), then the tables, charts and report."""
+    started = time.perf_counter()
+    engine = Engine(RunStore(out_dir / "runs"), executor, versions(), force)
+    try:
+        result = run_study(study, engine)
+    finally:
+        executor.shutdown()
+    frames = tables(result)
+    frames["summary"] = with_occupancy(study, result, frames["summary"])
+    frames["sbd_breakdown"] = sbd_frame(sbd_breakdown(study.network.mas_mps, sbd_of(study)))
+    write_tables(out_dir, frames)
+    chart_files = [("Capacity per signalling scheme", _headway_chart(study, result, out_dir),
+                    "TPH per scheme, Appendix C diamonds; run time against headway")]
+    chart_files += write_charts(study, result, frames, out_dir / "charts")
+    wall_s = time.perf_counter() - started
+    _write_json(out_dir / "metadata.json", _metadata(path, study, result, wall_s))
+    seeds = tuple(sorted({p.seed for p in result.points}))
+    write_html(out_dir / "report.html", path, study, frames["summary"], chart_files,
+               {"sweep": frames["sweep"], "runs": frames["runs"]}, seeds, wall_s)
+    return Outcome(frames["summary"], result.failed, wall_s)
+
+
+def _headway_chart(study: Study, result: StudyResult, out_dir: Path) -> Path:
+    first = result.points[0]
+    schemes = [r for p, r in result.results if p is first]
+    return headway_chart(schemes, study.sweep.tolerance, out_dir / study.outputs.chart,
+                         f"{study.name}: minimum headway per signalling scheme")
+
+
+def _metadata(path: Path, study: Study, result: StudyResult, wall_s: float) -> dict[str, object]:
+    return {
+        "study_file": str(path),
+        "study": study.model_dump(mode="json"),
+        "corridor": dataclasses.asdict(corridor_of(study)),
+        "seeds": sorted({p.seed for p in result.points}),
+        "versions": versions(),
+        "runs": {status: sum(1 for r in result.runs if r.status == status)
+                 for status in ("ran", "cached", "failed")},
+        "wall_s": wall_s,
+        "randomness": "trains and SUMO are deterministic (sigma=0, speedDev=0); each run's "
+                      "seed is SUMO's --seed and seeds the numpy Generator of its adhesion "
+                      "sensor and observation noise",
+    }
+
+
+def _write_json(path: Path, data: dict[str, object]) -> None:
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", dir=path.parent)
+    with os.fdopen(fd, "w", encoding="utf-8") as f:
+        json.dump(data, f, indent=2, default=str)
+        f.write("\n")
+    os.replace(tmp, path)
