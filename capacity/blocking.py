@@ -36,7 +36,7 @@ index, ``from_m`` / ``to_m`` its extent, ``start_s`` / ``end_s`` its blocking ti
 from __future__ import annotations
 
 import math
-from collections.abc import Collection, Iterator, Mapping, Sequence
+from collections.abc import Callable, Collection, Iterator, Mapping, Sequence
 from dataclasses import dataclass
 from typing import Final
 
@@ -166,27 +166,33 @@ def _fixed_rows(run: TrainRun, b: FloatArray, approach_blocks: int) -> pd.DataFr
 
 
 def moving_block_stairs(trajectories: pd.DataFrame, segment_m: float,
-                        decel_mps2: float) -> pd.DataFrame:
+                        decel_mps2: float,
+                        reach_m: Callable[[FloatArray], FloatArray] | None = None) -> pd.DataFrame:
     """Blocking times of track segments under moving block (STAIRS_COLUMNS).
 
     Segment j = [j * segment_m, (j + 1) * segment_m) is blocked from when the train's braking
-    envelope, front + v^2 / (2 decel_mps2) (its running maximum: a reservation is not given back
-    before the tail clears it), first reaches it until the tail leaves it; segments from the
-    one the tail starts in to the last one the front enters.
+    envelope, front + v^2 / (2 decel_mps2) -- or front + ``reach_m(v)``, the distance the
+    scheme's on-board model keeps (its SBD) -- (its running maximum: a reservation is not given
+    back before the tail clears it), first reaches it until the tail leaves it; segments from
+    the one the tail starts in to the last one the front enters.
     """
     if not (math.isfinite(segment_m) and segment_m > 0.0):
         raise ValueError(f"segment_m must be finite and > 0, got {segment_m!r}")
     if not (math.isfinite(decel_mps2) and decel_mps2 > 0.0):
         raise ValueError(f"decel_mps2 must be finite and > 0, got {decel_mps2!r}")
-    return _stairs([_moving_rows(run, segment_m, decel_mps2) for run in train_runs(trajectories)])
+    if reach_m is None:
+        def reach_m(v: FloatArray) -> FloatArray:
+            return v**2 / (2.0 * decel_mps2)
+    return _stairs([_moving_rows(run, segment_m, reach_m) for run in train_runs(trajectories)])
 
 
-def _moving_rows(run: TrainRun, segment_m: float, decel_mps2: float) -> pd.DataFrame:
+def _moving_rows(run: TrainRun, segment_m: float,
+                 reach_m: Callable[[FloatArray], FloatArray]) -> pd.DataFrame:
     first = math.floor(run.tail_m.min() / segment_m)
     last = math.floor(run.front_m.max() / segment_m)
     j = np.arange(first, last + 1)
     from_m, to_m = j * segment_m, (j + 1) * segment_m
-    envelope_m = run.front_m + run.speed_mps**2 / (2.0 * decel_mps2)
+    envelope_m = run.front_m + reach_m(run.speed_mps)
     start_s = run.passing(envelope_m, from_m.astype(np.float64))
     end_s = np.nan_to_num(run.passing(run.tail_m, to_m.astype(np.float64)), nan=run.time_s[-1])
     keep = end_s > start_s

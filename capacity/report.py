@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
 from typing import Any
 
@@ -24,7 +25,7 @@ def summary_frame(results: Sequence[SchemeResult]) -> pd.DataFrame:
         "aspects": r.plan.aspects if r.plan.kind == "fixed-block" else None,
         "separation_m": r.separation_m,
         "separation_ft": float(m_to_ft(r.separation_m)),
-        "unimpeded_run_time_s": max(r.unimpeded_s.values()),
+        "unimpeded_run_time_s": max(r.unimpeded_s.values(), default=math.nan),
         "min_headway_s": r.min_headway_s,
         "tph": r.tph,
         "tph_analytic": r.tph_analytic,

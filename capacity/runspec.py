@@ -21,7 +21,7 @@ from capacity.errors import StudyError
 from capacity.ieee1698 import Ieee1698Parameters, sbd_distance_m
 from capacity.sbd_config import load_sbd_study
 from capacity.sbd_table import AdhesionTables, SbdTable, adhesion_tables, statistical_table
-from capacity.stock import BUILT_IN_STOCK, RollingStock
+from capacity.stock import RollingStock
 from capacity.study import (
     AdhesionConfig,
     AnySchemeConfig,
@@ -30,9 +30,11 @@ from capacity.study import (
     MovingBlockStatisticalConfig,
     Study,
     scheme_label,
+    stock_from_config,
 )
-from networks.build import default_corridor
+from networks.build import BuiltNetwork, build_network, default_corridor
 from networks.lrt import CorridorSpec
+from networks.user import UserLine, load_user_line, user_network
 
 #: vType maxSpeed and the top of every SBD table, as a multiple of the MAS: only the
 #: controller limits the speed.
@@ -103,25 +105,61 @@ class RunSpec:
     speed_tolerance_mps: float = 0.05
     adhesion: AdhesionSetup | None = None
     record_trajectories: bool = False  # every train's position and speeds every step
+    user_line: UserLine | None = None  # a user network; ``corridor`` then only stands in
+
+    @property
+    def mas_mps(self) -> float:
+        """The line's maximum authorised speed."""
+        return self.user_line.mas_mps if self.user_line is not None else self.corridor.mas_mps
+
+
+def user_line_of(study: Study) -> UserLine | None:
+    """The study's user network (ValueError naming the line.toml key), or None."""
+    if study.network.folder is None:
+        return None
+    return load_user_line(Path(study.network.folder))
+
+
+def network_for(study: Study, plan: SchemePlan) -> BuiltNetwork:
+    """The network a scheme of the study runs on (a user line's files are checked)."""
+    line = user_line_of(study)
+    if line is not None:
+        return user_network(line)
+    return build_network(corridor_for(study, plan))
+
+
+def built_network(spec: RunSpec) -> BuiltNetwork:
+    """The SUMO network of a run: the user's files, or the generated (cached) corridor."""
+    if spec.user_line is not None:
+        return user_network(spec.user_line, check=False)
+    return build_network(spec.corridor)
 
 
 def corridor_of(study: Study) -> CorridorSpec:
+    """The generated line of the study's [network] (ValueError for an impossible layout)."""
     n = study.network
+    positions = n.station_positions_m
     return dataclasses.replace(
         default_corridor(),
-        n_stations=n.n_stations,
+        n_stations=len(positions) if positions else n.n_stations,
         station_spacing_m=n.station_spacing_m,
-        line_length_m=n.station_spacing_m * (n.n_stations - 1),
+        line_length_m=positions[-1] if positions else n.station_spacing_m * (n.n_stations - 1),
         mas_mps=n.mas_mps,
         entry_track_m=n.entry_track_m,
         exit_track_m=n.exit_track_m,
+        speed_limits=n.speed_limits,
+        gradients=n.gradients,
+        curves=n.curves,
+        station_positions_m=positions,
+        station_dwell_s=n.station_dwell_s,
     )
 
 
 def corridor_for(study: Study, scheme: SchemePlan) -> CorridorSpec:
-    """The line a scheme runs on: fixed block adds its signals to the SUMO network."""
+    """The line a scheme runs on: fixed block adds its signals to the SUMO network (a user
+    network keeps its own rail signals)."""
     corridor = corridor_of(study)
-    if scheme.kind != "fixed-block":
+    if scheme.kind != "fixed-block" or study.network.folder is not None:
         return corridor
     return dataclasses.replace(
         corridor, block_length_m=scheme.block_length_m, signal_offsets_m=scheme.signal_positions_m
@@ -129,8 +167,7 @@ def corridor_for(study: Study, scheme: SchemePlan) -> CorridorSpec:
 
 
 def stock_of(study: Study) -> RollingStock:
-    s = study.rolling_stock
-    return BUILT_IN_STOCK[s.name](length_m=s.length_m, service_decel_mps2=s.service_decel_mps2)
+    return stock_from_config(study.rolling_stock)
 
 
 def sbd_of(study: Study) -> Ieee1698Parameters:
@@ -244,4 +281,5 @@ def run_spec(
         seed=sim.seed,
         speed_tolerance_mps=sim.speed_tolerance_mps,
         adhesion=adhesion_setup(study.adhesion, scheme),
+        user_line=user_line_of(study),
     )

@@ -36,6 +36,7 @@ from capacity.quantities import (
     Seconds,
 )
 from capacity.stock import BUILT_IN_STOCK, RollingStock
+from networks.user import load_user_line
 
 POSITIVE: Final = Field(gt=0, allow_inf_nan=False)
 NON_NEGATIVE: Final = Field(ge=0, allow_inf_nan=False)
@@ -58,14 +59,29 @@ class _Strict(BaseModel):
 
 
 class NetworkConfig(_Strict):
-    """A built-in corridor; ``lrt-line`` is the dissertation's 15-mile LRT line (Appendix C)."""
+    """The line: the built-in corridor generator (``lrt-line``: the dissertation's 15-mile LRT
+    line, Appendix C, plus any sections below), or a user network (``name = "user"`` and
+    ``folder``: a SUMO net, its trainStops and a line.toml, networks.user)."""
 
-    name: Literal["lrt-line"] = "lrt-line"
+    name: Literal["lrt-line", "user"] = "lrt-line"
+    folder: str | None = None  # name = "user": the network folder (or its line.toml)
     n_stations: Annotated[int, Field(ge=2)] = 16
     station_spacing_m: PositiveMetres = 1609.344
     mas_mps: PositiveSpeed = 22.352
     entry_track_m: PositiveMetres = 400.0
     exit_track_m: PositiveMetres = 2500.0
+    # line generator sections (networks.corridor.CorridorSpec), chainage from the first station
+    speed_limits: tuple[tuple[NonNegativeMetres, PositiveMetres, PositiveSpeed], ...] = ()
+    gradients: tuple[tuple[NonNegativeMetres, PositiveMetres, float], ...] = ()
+    curves: tuple[tuple[NonNegativeMetres, PositiveMetres, Metres], ...] = ()  # radius, + left
+    station_positions_m: tuple[NonNegativeMetres, ...] | None = None  # instead of the spacing
+    station_dwell_s: tuple[NonNegativeSeconds, ...] | None = None  # per station, geographic
+
+    @model_validator(mode="after")
+    def _user_folder(self) -> NetworkConfig:
+        if (self.name == "user") != (self.folder is not None):
+            raise ValueError('a user network needs name = "user" and folder, together')
+        return self
 
 
 StockName = Literal[
@@ -381,14 +397,23 @@ def _check_sweep_points(path: Path, study: Study) -> None:
 
 
 def _with_resolved_paths(path: Path, study: Study) -> Study:
-    """SBD CONFIG files named relative to the study file, made absolute."""
+    """Files named relative to the study file made absolute; a user line's MAS adopted."""
+    network = study.network
+    if network.folder is not None:
+        folder = (path.parent / network.folder).resolve()
+        try:
+            line = load_user_line(folder)
+        except ValueError as exc:
+            raise StudyError(str(path), "network.folder", str(exc)) from None
+        # the line's own MAS replaces [network] mas_mps: one MAS for tables, SBDs and charts
+        network = network.model_copy(update={"folder": str(folder), "mas_mps": line.mas_mps})
     schemes = tuple(
         s.model_copy(update={"sbd_config": str((path.parent / s.sbd_config).resolve())})
         if isinstance(s, MovingBlockStatisticalConfig | MovingBlockAdhesionConfig)
         else s
         for s in study.schemes
     )
-    return study.model_copy(update={"schemes": schemes})
+    return study.model_copy(update={"schemes": schemes, "network": network})
 
 
 def _check_labels(path: Path, study: Study) -> None:

@@ -8,6 +8,7 @@ through the track database, as the simulation saw it.
 
 from __future__ import annotations
 
+import itertools
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass
@@ -16,6 +17,7 @@ from pathlib import Path
 from typing import Final
 
 import numpy as np
+import numpy.typing as npt
 import pandas as pd
 
 from capacity import charts
@@ -33,14 +35,13 @@ from capacity.runspec import (
     MAX_SPEED_FACTOR,
     SchemePlan,
     adhesion_setup,
-    corridor_for,
+    network_for,
     sbd_of,
     stock_of,
 )
 from capacity.study import Study
 from capacity.study_axes import SweepPoint
 from capacity.track import TrackDatabase
-from networks.build import build_network
 from networks.trackdb import track_database
 
 OCCUPANCY_WINDOW_S: Final = 3600.0  # UIC 406: the hour of the timetable that is compressed
@@ -58,7 +59,7 @@ def _schemes(study: Study, point: SweepPoint, result: StudyResult) -> list[_Sche
     plans = [r.plan for p, r in result.results if p is point]
     out = []
     for plan in plans:
-        net = build_network(corridor_for(point.study, plan))
+        net = network_for(point.study, plan)
         tracks: dict[str, TrackDatabase] = {
             d: track_database(net, d) for d in study.timetable.directions
         }
@@ -106,32 +107,55 @@ def sbd_curves(study: Study, plans: Sequence[SchemePlan]) -> pd.DataFrame:
     return pd.concat(frames, ignore_index=True)
 
 
-def occupancy_pct(study: Study, scheme: _Scheme, direction: str) -> float:
-    """UIC 406 occupancy of the report run's first hour on one direction, in %."""
+def occupancy_pct(study: Study, scheme: _Scheme, direction: str,
+                  curve: pd.DataFrame | None = None) -> float:
+    """UIC 406 occupancy of the critical line section, one direction, first hour, in %.
+
+    The line is cut into sections between consecutive stations (UIC 406 compresses a line
+    section, not a whole line, whose span would include a train's whole run); each section's
+    blocking-time stairs of the trains that enter it in the hour are compressed, and the
+    highest occupancy is reported.
+    """
     traj = scheme.trajectories
     if traj.empty:
         return math.nan
     traj = traj[traj["direction"] == direction]
     blocks = _blocks(scheme)
     if blocks is None:
+        reach = None
+        if curve is not None:
+            speeds, distances = curve["speed_mps"].to_numpy(), curve["sbd_m"].to_numpy()
+
+            def reach(v: npt.NDArray[np.float64]) -> npt.NDArray[np.float64]:
+                reached: npt.NDArray[np.float64] = np.interp(v, speeds, distances)
+                return reached
         stairs = moving_block_stairs(traj, MOVING_BLOCK_SEGMENT_M,
-                                     stock_of(study).service_decel_mps2)
+                                     stock_of(study).service_decel_mps2, reach)
     else:
         stairs = blocking_stairs(traj, blocks, approach_blocks_of(scheme.plan.aspects))
+    stops = [s.stop_pos_m for s in scheme.tracks[direction].stations]
     start_s = float(traj["time_s"].min())
-    return occupancy(trains_in_window(stairs, start_s, start_s + OCCUPANCY_WINDOW_S),
-                     OCCUPANCY_WINDOW_S)
+    return max(
+        occupancy(trains_in_window(section, start_s, start_s + OCCUPANCY_WINDOW_S),
+                  OCCUPANCY_WINDOW_S)
+        for a, b in itertools.pairwise(stops)
+        if not (section := stairs[(stairs["from_m"] >= a) & (stairs["from_m"] < b)]).empty
+    )
 
 
 def with_occupancy(study: Study, result: StudyResult, summary: pd.DataFrame) -> pd.DataFrame:
-    """The summary with ``occupancy_pct`` (UIC 406, first direction) for the first point."""
-    point = result.points[0]
+    """The summary with ``occupancy_pct``: UIC 406, first direction, every sweep point."""
     direction = study.timetable.directions[0]
-    values = {s.plan.label: occupancy_pct(study, s, direction)
-              for s in _schemes(study, point, result)}
-    first = summary["point"] == point.label
+    values: dict[tuple[str, str], float] = {}
+    for point in result.points:
+        schemes = _schemes(point.study, point, result)
+        curves = sbd_curves(point.study, [s.plan for s in schemes])
+        for s in schemes:
+            curve = curves[curves["scheme"] == s.plan.label]
+            values[(point.label, s.plan.label)] = occupancy_pct(point.study, s, direction, curve)
     summary = summary.copy()
-    summary["occupancy_pct"] = np.where(first, summary["scheme"].map(values), np.nan)
+    summary["occupancy_pct"] = [values.get((p, s), math.nan)
+                                for p, s in zip(summary["point"], summary["scheme"], strict=True)]
     return summary
 
 

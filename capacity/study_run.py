@@ -25,13 +25,14 @@ from capacity.executors import DaskExecutor, Executor, LocalExecutor
 from capacity.ieee1698 import sbd_breakdown
 from capacity.report import sbd_frame
 from capacity.results import tables, write_tables
-from capacity.runspec import corridor_for, corridor_of, sbd_of
+from capacity.runspec import SchemePlan, corridor_of, network_for, sbd_of
 from capacity.runstore import RunStore
-from capacity.study import Study
+from capacity.study import FixedBlockConfig, Study
 from capacity.study_axes import sweep_points
 from capacity.study_outputs import with_occupancy, write_charts, write_html
 from capacity.sweep import plans_of
-from networks.build import build_network, sumo_version
+from networks.build import BuiltNetwork, sumo_version
+from networks.trackdb import track_database
 
 
 @dataclass(frozen=True, slots=True)
@@ -51,18 +52,38 @@ def check_networks(path: Path, study: Study) -> int:
     """Build (or find cached) every network the study needs; the count of distinct ones."""
     nets: set[Path] = set()
     for point in sweep_points(study):
-        try:
-            corridors = [corridor_of(point.study)]
-        except ValueError as exc:
-            raise StudyError(str(path), "network", str(exc)) from None
         for i, plan in enumerate(plans_of(point.study)):
-            try:
-                corridors.append(corridor_for(point.study, plan))
-            except ValueError as exc:
-                key = "block_length_m" if plan.signal_positions_m is None else "signal_positions_m"
-                raise StudyError(str(path), f"schemes[{i}].{key}", str(exc)) from None
-        nets.update(build_network(c).net_file for c in corridors)
+            nets.add(_network(path, point.study, plan, i).net_file)
     return len(nets)
+
+
+def _network(path: Path, study: Study, plan: SchemePlan, index: int) -> BuiltNetwork:
+    """One scheme's network, every way it can be wrong turned into a StudyError."""
+    if study.network.folder is not None and _own_blocks(study.schemes[index]):
+        raise StudyError(str(path), f"schemes[{index}]", "a user network's blocks are its own "
+                         "rail signals: remove block_length_m / signal_positions_m")
+    try:
+        net = network_for(study, plan)
+    except ValueError as exc:
+        if study.network.folder is not None:
+            raise StudyError(str(path), "network.folder", str(exc)) from None
+        key = "network"
+        if plan.kind == "fixed-block":
+            key = f"schemes[{index}].block_length_m"
+            if plan.signal_positions_m is not None:
+                key = f"schemes[{index}].signal_positions_m"
+        raise StudyError(str(path), key, str(exc)) from None
+    if plan.kind == "fixed-block" and study.network.folder is not None:
+        for direction in study.timetable.directions:
+            if not track_database(net, direction).signal_positions_m:
+                raise StudyError(str(path), f"schemes[{index}]", "fixed block needs rail "
+                                 f"signals; the user network has none on {direction}")
+    return net
+
+
+def _own_blocks(config: object) -> bool:
+    return isinstance(config, FixedBlockConfig) and (
+        config.block_length_m is not None or config.signal_positions_m is not None)
 
 
 def executor_for(study: Study, jobs: int | None, dask: str | None) -> Executor:

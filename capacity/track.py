@@ -66,19 +66,23 @@ class Station:
     """A platform on one running direction.
 
     ``stop_pos_m`` is the route position where the train's front stops (the platform end in the
-    running direction); ``platform_start_m`` is where the platform begins.
+    running direction); ``platform_start_m`` is where the platform begins. ``dwell_s`` is the
+    station's own dwell, None for the timetable's.
     """
 
     station_id: str
     name: str
     stop_pos_m: float
     platform_start_m: float
+    dwell_s: float | None = None
 
     def __post_init__(self) -> None:
         if not self.station_id:
             raise ValueError("station_id must not be empty")
         if not (math.isfinite(self.stop_pos_m) and math.isfinite(self.platform_start_m)):
             raise ValueError(f"station {self.station_id}: positions must be finite")
+        if self.dwell_s is not None and not (math.isfinite(self.dwell_s) and self.dwell_s >= 0.0):
+            raise ValueError(f"station {self.station_id}: dwell_s must be finite and >= 0")
         if self.platform_start_m > self.stop_pos_m:
             raise ValueError(
                 f"station {self.station_id}: platform_start_m {self.platform_start_m} "

@@ -157,20 +157,15 @@ def _majors(t: _Track, signals_m: list[float]) -> list[_Major]:
     spec, d, n_stations = t.spec, t.direction, t.spec.n_stations
     numbers = list(range(1, n_stations + 1) if d == "up" else range(n_stations, 0, -1))
     first, last = spec.station_chainage_m(numbers[0]), spec.station_chainage_m(numbers[-1])
-    majors = [
-        _Major(
-            t.node(f"{d}_entry", first - t.sign * spec.entry_track_m, "dead_end"), f"{d}_00", None
-        )
-    ]
+    entry = t.node(f"{d}_entry", first - t.sign * spec.entry_track_m, "dead_end")
+    majors = [_Major(entry, f"{d}_00", None)]
     for i, n in enumerate(numbers, start=1):
         x_m = spec.station_chainage_m(n)
         signal = any(abs(s - x_m) <= _CHAINAGE_TOL_M for s in signals_m)
         node = t.node(f"{d}_st{n:02d}", x_m, "rail_signal" if signal else "priority")
         majors.append(_Major(node, f"{d}_{i:02d}" if i < len(numbers) else f"{d}_exit", n))
-    majors.append(
-        _Major(t.node(f"{d}_end", last + t.sign * spec.exit_track_m, "dead_end"), "", None)
-    )
-    return majors
+    end = t.node(f"{d}_end", last + t.sign * spec.exit_track_m, "dead_end")
+    return [*majors, _Major(end, "", None)]
 
 
 def _section(
@@ -180,7 +175,8 @@ def _section(
     a, b = major.node, following.node
 
     def inside(x_m: float) -> bool:
-        return t.sign * (x_m - a.chainage_m) > _CHAINAGE_TOL_M < t.sign * (b.chainage_m - x_m)
+        after_a_m, before_b_m = t.sign * (x_m - a.chainage_m), t.sign * (b.chainage_m - x_m)
+        return after_a_m > _CHAINAGE_TOL_M and before_b_m > _CHAINAGE_TOL_M
 
     sig_m = [x for x in signals_m if inside(x)]
     cut_m = [

@@ -6,7 +6,8 @@ lane shape z for the grades, lane shapes in plan for the curves, the ``<trainSto
 the additional file for the stations, and the ``rail_signal`` junctions for the signals (at the
 end of the edge entering one). Only the direction's edge list comes from ``BuiltNetwork.routes``,
 and it is checked against the network's connections; ``BuiltNetwork.stops``, if it names the
-direction's stations, must match the trainStops found on the route, in order.
+direction's stations, must match the trainStops found on the route, in order; a station's
+``dwell_s`` is its entry in ``BuiltNetwork.stop_dwell_s`` (None: the timetable's).
 
 Speeds. A junction lane takes the lowest of its own speed and its neighbours' (netconvert gives
 it the mean of the two edges'), so a lower limit starts where its edge's junction does.
@@ -246,9 +247,9 @@ def _served(stations: tuple[Station, ...], stops: tuple[str, ...] | None) -> tup
 
 
 def _stations(
-    add_file: str, sumo_net: Any, start_by_edge_m: dict[str, float]
+    add_file: str, sumo_net: Any, start_by_edge_m: dict[str, float], dwell_s: dict[str, float]
 ) -> tuple[Station, ...]:
-    """The trainStops on this route, in running order."""
+    """The trainStops on this route, in running order, with their own dwell if they have one."""
     stations = []
     for stop in sumolib.xml.parse(add_file, "trainStop"):
         lane = sumo_net.getLane(stop.getAttribute("lane"))
@@ -266,6 +267,7 @@ def _stations(
                 str(name or stop_id),
                 stop_pos_m=start_by_edge_m[edge_id] + end_m,
                 platform_start_m=start_by_edge_m[edge_id] + start_m,
+                dwell_s=dwell_s.get(stop_id),
             )
         )
     return tuple(sorted(stations, key=lambda s: s.stop_pos_m))
@@ -296,7 +298,8 @@ def track_database(net: BuiltNetwork, direction: str) -> TrackDatabase:
     internal = [p for p in pieces if p.internal]
     speed_starts, speeds = _merged(_speed_sections(pieces))
     grade_starts, grades = _merged(list(_grade_sections(pieces)) or [(0.0, 0.0)], _GRADE_TOL_PCT)
-    stations = _stations(str(net.additional_file), sumo_net, {p.edge_id: p.start_m for p in normal})
+    starts_m = {p.edge_id: p.start_m for p in normal}
+    stations = _stations(str(net.additional_file), sumo_net, starts_m, net.stop_dwell_s)
     return TrackDatabase(
         direction=direction,
         edges=tuple(p.edge_id for p in normal),

@@ -12,12 +12,12 @@ import pandas as pd
 import pytest
 
 from capacity.cli import main
-from capacity.ieee1698 import sbd_distance_m
-from capacity.runspec import RunSpec, run_spec, sbd_of
-from capacity.study import QUICKSTART, Study
 from capacity.engine import Engine, run_study
 from capacity.executors import LocalExecutor
+from capacity.ieee1698 import sbd_distance_m
+from capacity.runspec import RunSpec, run_spec, sbd_of
 from capacity.runstore import RunStore
+from capacity.study import QUICKSTART, Study
 from capacity.sweep import plans_of
 from traci_control.schemes import FixedBlock, FloatArray
 from traci_control.simulation import Simulation, make_scheme, run, sumo_session

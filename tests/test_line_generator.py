@@ -1,4 +1,4 @@
-"""The line generator: speed-limit, gradient and curve sections, stations, user networks.
+"""The line generator: speed-limit, gradient and curve sections and stations, built and read back.
 
 The test line has 3 stations 2 km apart (400 m entry, 500 m exit track), 60 km/h from chainage
 500 m to 1200 m, +2 % from 300 m to 900 m, -1.5 % from 2400 m to 3000 m, and a 500 m radius left
@@ -14,8 +14,6 @@ import dataclasses
 import itertools
 import math
 import re
-import shutil
-import tomllib
 import xml.etree.ElementTree as ET
 from pathlib import Path
 from typing import Any
@@ -31,7 +29,6 @@ from networks.build import BuiltNetwork, build_network, cache_key, default_corri
 from networks.geometry import Alignment
 from networks.lrt import CorridorSpec, corridor_layout, plain_xml_texts
 from networks.trackdb import track_database
-from networks.user import EXAMPLE_FOLDER, load_user_line, user_network
 
 # cache_key(default_corridor()) computed before the sections existed (SUMO 1.28.0, commit 379c28b)
 QUICKSTART_CACHE_KEY = "b7487f5014d5d33f"
@@ -230,12 +227,13 @@ def test_toml_lists_become_tuples_of_floats() -> None:
     assert spec.station_dwell_s == (30.0, 20.0, 30.0) and hash(spec)
 
 
-def test_station_dwell_is_carried_to_the_trainstops() -> None:
-    """station_dwell_s maps onto both directions' trainStops of each station."""
+def test_station_dwell_is_carried_to_the_track_database(cache_dir: Path) -> None:
+    """station_dwell_s reaches both directions' stations; it does not change the network."""
     spec = dataclasses.replace(LINE, station_dwell_s=(30.0, 45.0, 20.0))
-    dwell = spec.stop_dwell_s()
-    assert (dwell["up_st02"], dwell["down_st02"], dwell["down_st03"]) == (45.0, 45.0, 20.0)
-    assert dataclasses.replace(LINE).stop_dwell_s() == {}
+    assert cache_key(spec) == cache_key(LINE)
+    net = build_network(spec, cache_dir)
+    assert [s.dwell_s for s in track_database(net, "down").stations] == [20.0, 45.0, 30.0]
+    assert net.stop_dwell_s["up_st02"] == 45.0 and LINE.stop_dwell_s() == {}
 
 
 def test_irregular_station_positions(cache_dir: Path) -> None:
@@ -277,15 +275,17 @@ def test_an_arc_keeps_its_radius_and_turns_length_over_radius(
 # --- track database curves (pure) ------------------------------------------------------------
 
 
-def test_average_curvature_is_ttci_f342() -> None:
-    """F3.4.2: half a train on a 2 degree curve, half on tangent, averages 1 degree."""
-    two_deg_radius_m = 30.48 / math.radians(2.0)  # 2 degrees over 100 ft
-    db = TrackDatabase(
+def _flat_db(*curves: CurveSection) -> TrackDatabase:
+    return TrackDatabase(
         direction="up", edges=("a",), edge_start_m=(0.0,), length_m=1000.0,
         speed_starts_m=(0.0,), speed_limits_mps=(20.0,), grade_starts_m=(0.0,), grades_pct=(0.0,),
-        stations=(Station("s", "S", 900.0, 800.0),),
-        curvature_sections=(CurveSection(100.0, 300.0, two_deg_radius_m),),
+        stations=(Station("s", "S", 900.0, 800.0),), curvature_sections=curves,
     )  # fmt: skip
+
+
+def test_average_curvature_is_ttci_f342() -> None:
+    """F3.4.2: half a train on a 2 degree curve, half on tangent, averages 1 degree."""
+    db = _flat_db(CurveSection(100.0, 300.0, radius_m=30.48 / math.radians(2.0)))  # 2 deg/100 ft
     assert db.curvature_deg_per_100ft(200.0) == pytest.approx(2.0)
     assert db.average_curvature_deg_per_100ft(0.0, 200.0) == pytest.approx(1.0)
     assert db.curve_at(300.0) is None and db.curve_at(100.0) is not None
@@ -294,107 +294,17 @@ def test_average_curvature_is_ttci_f342() -> None:
 @pytest.mark.parametrize(
     "curves",
     [
-        (CurveSection(100.0, 300.0, 500.0), CurveSection(200.0, 400.0, 500.0)),
-        (CurveSection(900.0, 1100.0, 500.0),),
+        ((100.0, 300.0, 500.0), (200.0, 400.0, 500.0)),  # overlapping
+        ((900.0, 1100.0, 500.0),),  # beyond the route end
+        ((10.0, 10.0, 500.0),),
+        ((0.0, 10.0, 0.0),),
+        ((0.0, math.nan, 1.0),),
     ],
 )
-def test_track_database_rejects_overlapping_or_outside_curves(
-    curves: tuple[CurveSection, ...],
-) -> None:
-    """Curves must be in running order, apart, and on the route."""
-    with pytest.raises(ValueError, match="curvature sections"):
-        TrackDatabase(
-            direction="up", edges=("a",), edge_start_m=(0.0,), length_m=1000.0,
-            speed_starts_m=(0.0,), speed_limits_mps=(20.0,), grade_starts_m=(0.0,),
-            grades_pct=(0.0,), stations=(), curvature_sections=curves,
-        )  # fmt: skip
-
-
-@pytest.mark.parametrize("bad", [(10.0, 10.0, 500.0), (0.0, 10.0, 0.0), (0.0, math.nan, 1.0)])
-def test_curve_section_rejects_bad_values(bad: tuple[float, float, float]) -> None:
-    """A curve needs start < end and a positive, finite radius."""
-    with pytest.raises(ValueError):
-        CurveSection(*bad)
-
-
-# --- user networks ---------------------------------------------------------------------------
-
-EXAMPLE_ROUTE_M = 300.0 + 2000.0 + 400.0 + 7 * JUNCTION_LANE_M  # junctions: 3 stations, 4 ends
-
-
-@pytest.mark.parametrize("direction", ["up", "down"])
-def test_example_user_line_gives_its_track_database(direction: str) -> None:
-    """The shipped user network: 3 stations, length, 40 km/h section and curve, no netconvert."""
-    net = user_network(load_user_line(EXAMPLE_FOLDER))
-    assert net.spec is None and net.net_file.parent == EXAMPLE_FOLDER
-    db = track_database(net, direction)
-    assert db.length_m == pytest.approx(EXAMPLE_ROUTE_M, abs=1e-6)
-    numbers = [1, 2, 3] if direction == "up" else [3, 2, 1]
-    assert [s.name for s in db.stations] == [f"Station {n}" for n in numbers]
-    assert [s.stop_pos_m for s in db.stations] == pytest.approx([300.0, 1300.3, 2300.6], abs=1e-6)
-    starts_m = (0.0, 600.1, 900.3) if direction == "up" else (0.0, 1700.4, 2000.6)
-    assert db.speed_starts_m == pytest.approx(starts_m, abs=1e-6)
-    assert db.speed_limits_mps == pytest.approx((MAS_MPS, 40.0 / 3.6, MAS_MPS), abs=1e-6)
-    (curve,) = db.curvature_sections
-    assert curve.radius_m == pytest.approx(800.0, rel=1e-6)
-
-
-def test_user_line_carries_dwell_mas_and_a_content_digest(tmp_path: Path) -> None:
-    """Dwells per stop, the stated MAS, and a digest that follows the files, from any folder."""
-    line = load_user_line(EXAMPLE_FOLDER / "line.toml")
-    assert user_network(line).stop_dwell_s == {"up_st01": 30.0, "up_st02": 20.0, "up_st03": 30.0}
-    assert line.mas_mps == MAS_MPS
-    copy = tmp_path / "copy"
-    shutil.copytree(EXAMPLE_FOLDER, copy)
-    assert load_user_line(copy).digest == line.digest
-    add_file = copy / "example_user_line.add.xml"
-    add_file.write_text(add_file.read_text().replace('name="Station 2"', 'name="Middle"'))
-    assert load_user_line(copy).digest != line.digest
-
-
-def _description(**changes: Any) -> dict[str, Any]:
-    description = tomllib.loads((EXAMPLE_FOLDER / "line.toml").read_text(encoding="utf-8"))
-    description.update(changes)
-    return {k: v for k, v in description.items() if v is not None}
-
-
-def _up(**changes: Any) -> dict[str, Any]:
-    up = {
-        "route": ["up_00", "up_01", "up_01b1", "up_01b2", "up_02", "up_02b1", "up_02b2", "up_exit"]
-    }
-    up.update(changes)
-    return {"up": {k: v for k, v in up.items() if v is not None}}
-
-
-@pytest.mark.parametrize(
-    ("description", "message"),
-    [
-        (_description(colour="red"), "unknown keys ['colour']"),
-        (_description(directions=None), "directions"),
-        (_description(directions={}), "directions"),
-        (_description(directions=_up(route=[])), "directions.up.route"),
-        (_description(directions=_up(route=None)), "needs route"),
-        (_description(directions=_up(platforms=[])), "unknown keys ['platforms']"),
-        (_description(directions=_up(dwell_s=[30.0])), "dwell_s needs stops"),
-        (_description(directions=_up(stops=["up_st01"], dwell_s=["long"])), "list of seconds"),
-        (_description(net_file="missing.net.xml"), "net_file: no file"),
-        (_description(mas_mps=-1.0), "mas_mps"),
-        (_description(directions=_up(route=["up_00", "up_02"])), "no connection"),
-        (_description(directions=_up(stops=["up_st01", "down_st02"])), "not on the route"),
-        (_description(directions=_up(stops=["up_st02", "up_st01"])), "not in running order"),
-        (_description(mas_mps=None, directions=_up(route=["nowhere"])), "not in the network"),
-    ],
-)
-def test_user_line_rejects_bad_descriptions(description: dict[str, Any], message: str) -> None:
-    """A bad line description or a route/stop the network lacks raises ValueError with the key."""
-    with pytest.raises(ValueError, match=re.escape(message)):
-        user_network(load_user_line(EXAMPLE_FOLDER, description))
-
-
-def test_user_line_without_mas_takes_the_highest_route_speed() -> None:
-    """Without mas_mps the line speed is the fastest lane on its routes."""
-    line = load_user_line(EXAMPLE_FOLDER, _description(mas_mps=None))
-    assert line.mas_mps == pytest.approx(MAS_MPS, abs=1e-6)
+def test_track_database_rejects_bad_curves(curves: tuple[tuple[float, float, float], ...]) -> None:
+    """Curves need start < end, a positive radius, running order without overlap, the route."""
+    with pytest.raises(ValueError, match="curv"):
+        _flat_db(*(CurveSection(*c) for c in curves))
 
 
 # --- real libsumo on the curved line ---------------------------------------------------------

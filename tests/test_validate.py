@@ -8,12 +8,14 @@ code and the one stderr line.
 
 from __future__ import annotations
 
+import contextlib
+import io
 from dataclasses import dataclass
 from pathlib import Path
 
 import pytest
 
-from capacity.errors import StudyError
+from capacity.cli import main
 from capacity.study import load_study
 from capacity.study_axes import sweep_points
 
@@ -21,12 +23,12 @@ ONE_SCHEME = '[[schemes]]\ntype = "fixed-block"\n'
 
 
 def validate(path: Path) -> tuple[int, str]:
-    """Exit code and stderr of ``capacity validate PATH`` (for a file that fails)."""
-    try:
-        sweep_points(load_study(path))
-    except StudyError as exc:
-        return 2, f"capacity: error: {exc}\n"
-    return 0, ""
+    """Exit code and stderr of ``capacity validate PATH`` (the CLI's entry point, in-process)."""
+    out, err = io.StringIO(), io.StringIO()
+    with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
+        code = main(["validate", str(path)])
+    assert out.getvalue() == "" or code == 0
+    return code, err.getvalue()
 
 
 @dataclass(frozen=True)

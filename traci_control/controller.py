@@ -100,6 +100,10 @@ class Controller:
         self.trajectories = None  # a list when the run records them (record_trajectories)
         self._station = ServiceBrakingModel(rules.service_decel_mps2, rules.dt_s)
         self._stops = {d: tuple(s.stop_pos_m for s in t.stations) for d, t in tracks.items()}
+        self._dwells = {
+            d: tuple(rules.dwell_s if s.dwell_s is None else s.dwell_s for s in t.stations)
+            for d, t in tracks.items()
+        }
         self._trains: dict[str, ControlledTrain] = {}
         self.finished: list[ControlledTrain] = []
 
@@ -222,7 +226,7 @@ class Controller:
             rules.dt_s,
             stops,
             rules.stopping,
-            rules.dwell_s,
+            self._dwells[train.direction],
         )
         train.events.extend(events)
         permitted, ma_binding = self._permitted_mps(train, front_m, tail_m, ma_m)

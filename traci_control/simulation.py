@@ -18,9 +18,15 @@ import numpy as np
 from capacity.errors import SafetyViolation
 from capacity.onboard import AuthorityModel, SbdSupervisionModel, ServiceBrakingModel
 from capacity.records import RunRecords
-from capacity.runspec import MAX_SPEED_FACTOR, MOVING_BLOCK_KINDS, RunSpec, SchemePlan
+from capacity.runspec import (
+    MAX_SPEED_FACTOR,
+    MOVING_BLOCK_KINDS,
+    RunSpec,
+    SchemePlan,
+    built_network,
+)
 from capacity.track import TrackDatabase
-from networks.build import BuiltNetwork, build_network
+from networks.build import BuiltNetwork
 from networks.trackdb import track_database
 from traci_control import sumo_api
 from traci_control.adhesion_loop import AdhesionLoop
@@ -68,7 +74,7 @@ def make_authority(spec: RunSpec) -> AuthorityModel:
         return SbdSupervisionModel(plan.adhesion_tables.tables[0], spec.step_length_s)
     if plan.kind == "moving-block-worst-case":
         return SbdSupervisionModel.from_parameters(
-            spec.sbd, spec.corridor.mas_mps * MAX_SPEED_FACTOR, spec.step_length_s
+            spec.sbd, spec.mas_mps * MAX_SPEED_FACTOR, spec.step_length_s
         )
     return ServiceBrakingModel(spec.stock.service_decel_mps2, spec.step_length_s)
 
@@ -79,14 +85,14 @@ def sumo_session(
     network: BuiltNetwork | None = None,
 ) -> Iterator[dict[str, TrackDatabase]]:
     """Start SUMO on the run's network with the train type and routes; close it after."""
-    net = network or build_network(spec.corridor)
+    net = network or built_network(spec)
     directions = spec.timetable.directions
     tracks = {d: track_database(net, d) for d in directions}
     with tempfile.TemporaryDirectory(prefix="capacity-run-") as tmp:
         route_file = write_route_file(
             Path(tmp) / "trains.rou.xml",
             spec.stock,
-            spec.corridor.mas_mps * MAX_SPEED_FACTOR,
+            spec.mas_mps * MAX_SPEED_FACTOR,
             {d: net.routes[d] for d in directions},
         )
         sumo_api.start(
@@ -207,7 +213,7 @@ def _check_collisions(time_s: float) -> None:
 def _free_run_s(spec: RunSpec, tracks: Mapping[str, TrackDatabase]) -> float:
     length_m = max(t.length_m for t in tracks.values())
     n_stops = len(next(iter(tracks.values())).stations)
-    return length_m / spec.corridor.mas_mps + n_stops * (spec.timetable.dwell_s + 60.0)
+    return length_m / spec.mas_mps + n_stops * (spec.timetable.dwell_s + 60.0)
 
 
 def _records(

@@ -60,9 +60,12 @@ def advance(
     dt_s: float,
     stops_m: tuple[float, ...],
     stopping: bool,
-    dwell_s: float,
+    dwell_s: float | tuple[float, ...],
 ) -> tuple[TrainState, tuple[Event, ...]]:
-    """One step of the state machine from the observed front position and speed."""
+    """One step of the state machine from the observed front position and speed.
+
+    ``dwell_s`` is one dwell for every stop, or one per stop (the line's own station dwells).
+    """
     if state.phase is Phase.DWELLING:
         if time_s + 1e-9 < state.dwell_until_s:
             return state, ()
@@ -77,7 +80,8 @@ def advance(
     if stopping:
         if target_m - front_m < STOP_TOLERANCE_M and speed_mps < STANDSTILL_MPS:
             arrival = Event(EventKind.ARRIVE, state.station_index, time_s)
-            dwelling = TrainState(Phase.DWELLING, state.station_index, time_s + dwell_s)
+            dwell = dwell_s if isinstance(dwell_s, float | int) else dwell_s[state.station_index]
+            dwelling = TrainState(Phase.DWELLING, state.station_index, time_s + dwell)
             return dwelling, (*events, arrival)
     elif front_m >= target_m:
         through = Event(EventKind.THROUGH, state.station_index, time_s)

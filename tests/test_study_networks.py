@@ -1,0 +1,79 @@
+"""Study files on generated lines with sections and on user networks, run for real."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pytest
+
+from capacity.cli import main
+from capacity.results import load_table
+
+pytestmark = pytest.mark.integration
+
+NETWORKS = Path(__file__).resolve().parent.parent / "networks"
+SCHEMES = """[[schemes]]
+type = "moving-block-worst-case"
+[sweep]
+coarse_headways_s = [60, 120, 240]
+resolution_s = 20
+[simulation]
+jobs = 2
+"""
+
+
+def run(tmp_path: Path, text: str) -> tuple[int, Path]:
+    study = tmp_path / "study.toml"
+    study.write_text(text)
+    out = tmp_path / "out"
+    return main(["run", str(study), "--out", str(out)]), out
+
+
+def test_generated_line_keeps_each_station_dwell(tmp_path: Path) -> None:
+    """Stations at given chainages with their own dwells, a speed limit, a grade and a curve."""
+    code, out = run(tmp_path, """name = "sections"
+[network]
+station_positions_m = ["0 m", "1.5 km", "3200 m"]
+mas_mps = "80 km/h"
+speed_limits = [[600, 1000, "40 km/h"]]
+gradients = [[1800, 2600, 2.0]]
+curves = [[2000, 2500, 600]]
+station_dwell_s = [0, 45, 20]
+exit_track_m = 1500
+[timetable]
+trains_per_direction = 2
+dwell_s = 20
+""" + SCHEMES)
+    assert code == 0
+    passages = load_table(out, "passages")
+    lone = passages[(passages["purpose"] == "unimpeded") & (passages["direction"] == "up")]
+    dwell_s = (lone["depart_s"] - lone["arrive_s"]).dropna().tolist()
+    assert dwell_s == [45.0, 20.0]
+
+
+def test_user_network_runs_as_it_is(tmp_path: Path) -> None:
+    """The example user line (its own net, stops, dwells and MAS) runs under moving block."""
+    code, out = run(tmp_path, f"""name = "user"
+[network]
+name = "user"
+folder = "{NETWORKS / 'example_user_line'}"
+[timetable]
+trains_per_direction = 2
+""" + SCHEMES)
+    assert code == 0
+    summary = load_table(out, "summary")
+    assert summary["status"].eq("ok").all() and (summary["tph"] > 0).all()
+
+
+def test_fixed_block_on_a_user_network_without_signals_is_refused(
+        tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    """Fixed block needs the user network's own rail signals: exit 2 naming the scheme."""
+    study = tmp_path / "study.toml"
+    study.write_text(f"""[network]
+name = "user"
+folder = "{NETWORKS / 'example_user_line'}"
+[[schemes]]
+type = "fixed-block"
+""")
+    assert main(["validate", str(study)]) == 2
+    assert "schemes[0]" in capsys.readouterr().err
