@@ -73,7 +73,7 @@ class RunRecords:
     wall_s: float
     seed: int
     approaches: tuple[Approach, ...] = ()
-    adhesion_limited_steps: int = 0  # steps a train braked at the adhesion limit, above its curve
+    brake_limited_steps: int = 0  # steps above its curve while braking at the rail or brake limit
     observations: int = 0  # adhesion observations the trains' estimators took
     # one row per train per step (TRAJECTORY_COLUMNS), recorded only when the run asks for it
     trajectories: tuple[tuple[str, str, float, float, float, float, float, float], ...] = ()

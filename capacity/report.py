@@ -14,7 +14,7 @@ from capacity.units import m_to_ft, mps_to_mph
 
 SUMMARY_COLUMNS = ("scheme", "kind", "aspects", "separation_m", "separation_ft",
                    "unimpeded_run_time_s", "min_headway_s", "tph", "tph_analytic", "status",
-                   "approaches", "overruns", "min_margin_m", "adhesion_limited_steps")
+                   "approaches", "overruns", "min_margin_m", "brake_limited_steps")
 
 
 def summary_frame(results: Sequence[SchemeResult]) -> pd.DataFrame:
@@ -33,7 +33,7 @@ def summary_frame(results: Sequence[SchemeResult]) -> pd.DataFrame:
         "approaches": r.safety.approaches,
         "overruns": r.safety.overruns,
         "min_margin_m": r.safety.min_margin_m,
-        "adhesion_limited_steps": r.safety.adhesion_limited_steps,
+        "brake_limited_steps": r.safety.brake_limited_steps,
     } for r in results]
     frame = pd.DataFrame(rows, columns=list(SUMMARY_COLUMNS))
     return frame.astype({"aspects": "Int64"})

@@ -165,13 +165,19 @@ def write_charts(study: Study, result: StudyResult, frames: dict[str, pd.DataFra
     folder.mkdir(parents=True, exist_ok=True)
     point = result.points[0]
     schemes = _schemes(study, point, result)
-    summary, sweep = frames["summary"], frames["sweep"]
+    # schemes whose runs all failed have no headway to draw
+    summary = frames["summary"][np.isfinite(frames["summary"]["min_headway_s"])]
+    sweep = frames["sweep"][np.isfinite(frames["sweep"]["max_run_time_s"])]
+    if summary.empty or sweep.empty:
+        return _track_charts(study, schemes, folder)
     curves = sbd_curves(point.study, [s.plan for s in schemes])
     first_summary = summary[summary["point"] == point.label]
+    if first_summary.empty:
+        first_summary = summary
     written = [
         ("Minimum headway per scheme", charts.min_headway_chart(
-            first_summary, schemes[0].plan.label, folder / "min_headway.png"),
-         f"gain in capacity over {schemes[0].plan.label}"),
+            first_summary, str(first_summary["scheme"].iloc[0]), folder / "min_headway.png"),
+         f"gain in capacity over {first_summary['scheme'].iloc[0]}"),
         ("Run time against scheduled headway", charts.run_time_chart(
             sweep, summary, folder / "run_time.png", tolerance=study.sweep.tolerance),
          "the knee is the minimum headway (Thurston Figure 14)"),

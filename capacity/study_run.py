@@ -10,6 +10,7 @@ from __future__ import annotations
 import dataclasses
 import importlib.metadata
 import json
+import math
 import os
 import tempfile
 import time
@@ -25,7 +26,7 @@ from capacity.executors import DaskExecutor, Executor, LocalExecutor
 from capacity.ieee1698 import sbd_breakdown
 from capacity.report import sbd_frame
 from capacity.results import tables, write_tables
-from capacity.runspec import SchemePlan, corridor_of, network_for, sbd_of
+from capacity.runspec import SchemePlan, corridor_of, network_for, sbd_of, stock_of
 from capacity.runstore import RunStore
 from capacity.study import FixedBlockConfig, Study
 from capacity.study_axes import sweep_points
@@ -73,12 +74,25 @@ def _network(path: Path, study: Study, plan: SchemePlan, index: int) -> BuiltNet
             if plan.signal_positions_m is not None:
                 key = f"schemes[{index}].signal_positions_m"
         raise StudyError(str(path), key, str(exc)) from None
+    _check_train_fits(path, study, net)
     if plan.kind == "fixed-block" and study.network.folder is not None:
         for direction in study.timetable.directions:
             if not track_database(net, direction).signal_positions_m:
                 raise StudyError(str(path), f"schemes[{index}]", "fixed block needs rail "
                                  f"signals; the user network has none on {direction}")
     return net
+
+
+def _check_train_fits(path: Path, study: Study, net: BuiltNetwork) -> None:
+    """A train is inserted standing at its first station: its whole length must fit behind."""
+    length_m = stock_of(study).length_m
+    for direction in study.timetable.directions:
+        room_m = track_database(net, direction).stations[0].stop_pos_m
+        if length_m > room_m:
+            raise StudyError(str(path), "rolling_stock.length_m",
+                             f"a {length_m:.0f} m train does not fit behind the first station "
+                             f"({room_m:.0f} m of track on {direction}); lengthen "
+                             "network.entry_track_m")
 
 
 def _own_blocks(config: object) -> bool:
@@ -105,8 +119,11 @@ def run(path: Path, study: Study, out_dir: Path, executor: Executor, force: bool
     frames["summary"] = with_occupancy(study, result, frames["summary"])
     frames["sbd_breakdown"] = sbd_frame(sbd_breakdown(study.network.mas_mps, sbd_of(study)))
     write_tables(out_dir, frames)
-    chart_files = [("Capacity per signalling scheme", _headway_chart(study, result, out_dir),
-                    "TPH per scheme, Appendix C diamonds; run time against headway")]
+    chart_files = []
+    headway_png = _headway_chart(study, result, out_dir)
+    if headway_png is not None:
+        chart_files.append(("Capacity per signalling scheme", headway_png,
+                            "TPH per scheme, Appendix C diamonds; run time against headway"))
     chart_files += write_charts(study, result, frames, out_dir / "charts")
     wall_s = time.perf_counter() - started
     _write_json(out_dir / "metadata.json", _metadata(path, study, result, wall_s))
@@ -116,9 +133,12 @@ def run(path: Path, study: Study, out_dir: Path, executor: Executor, force: bool
     return Outcome(frames["summary"], result.failed, wall_s)
 
 
-def _headway_chart(study: Study, result: StudyResult, out_dir: Path) -> Path:
+def _headway_chart(study: Study, result: StudyResult, out_dir: Path) -> Path | None:
+    """The headway chart of the first point's schemes that have a minimum headway."""
     first = result.points[0]
-    schemes = [r for p, r in result.results if p is first]
+    schemes = [r for p, r in result.results if p is first and math.isfinite(r.min_headway_s)]
+    if not schemes:
+        return None
     return headway_chart(schemes, study.sweep.tolerance, out_dir / study.outputs.chart,
                          f"{study.name}: minimum headway per signalling scheme")
 

@@ -30,13 +30,13 @@ class SafetyTally:
     approaches: int = 0
     overruns: int = 0
     min_margin_m: float = math.inf
-    adhesion_limited_steps: int = 0
+    brake_limited_steps: int = 0
 
     def add(self, records: RunRecords) -> None:
         self.approaches += len(records.approaches)
         self.overruns += records.overruns
         self.min_margin_m = min(self.min_margin_m, records.min_margin_m)
-        self.adhesion_limited_steps += records.adhesion_limited_steps
+        self.brake_limited_steps += records.brake_limited_steps
 
 
 @dataclass(frozen=True, slots=True)

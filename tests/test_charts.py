@@ -46,7 +46,7 @@ def summary_table() -> pd.DataFrame:
                          "separation_ft": 0.0, "unimpeded_run_time_s": 1200.0 - 100 * point,
                          "min_headway_s": headway_s, "tph": 3600.0 / headway_s,
                          "tph_analytic": 40.0 + 10 * k, "status": "ok", "approaches": 3,
-                         "overruns": 0, "min_margin_m": 1.0, "adhesion_limited_steps": 0,
+                         "overruns": 0, "min_margin_m": 1.0, "brake_limited_steps": 0,
                          "point": point, "network.mas_mps": mas, "seed": 1})
     return pd.DataFrame(rows)
 

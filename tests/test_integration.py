@@ -255,4 +255,4 @@ def test_rail_greasier_than_the_sbd_assumes_shows_as_overruns() -> None:
                        schemes=[{"type": "moving-block-worst-case"}], adhesion={"mu_dry": 0.02})
     records = run(spec_for(study, "moving-block-worst-case", 40.0))
     assert records.overruns > 0 and records.min_margin_m < 0.0
-    assert records.adhesion_limited_steps > 0
+    assert records.brake_limited_steps > 0

@@ -5,7 +5,7 @@ Each step it
   1. checks the safety invariants of the step just simulated against what it granted:
      no front beyond the MA, no speed above the permitted speed + tolerance (in a run with
      an adhesion field, a train over its curve while braking as hard as the rail allows is
-     counted in ``adhesion_limited_steps`` instead);
+     counted in ``brake_limited_steps`` instead);
   2. asks the signalling scheme for every train's MA (per direction);
   3. with an adhesion field, applies the true adhesion to the train's brakes and lets it
      sense, estimate and report (traci_control.adhesion_loop);
@@ -95,7 +95,7 @@ class Controller:
         self._rules = rules
         self._adhesion = adhesion
         self._adhesion_tables = adhesion_tables
-        self.adhesion_limited_steps = 0
+        self.brake_limited_steps = 0
         self.trajectories: list[tuple[str, str, float, float, float, float, float, float]] | None
         self.trajectories = None  # a list when the run records them (record_trajectories)
         self._station = ServiceBrakingModel(rules.service_decel_mps2, rules.dt_s)
@@ -188,7 +188,7 @@ class Controller:
             )
         if speed_mps > train.permitted_mps + self._rules.speed_tolerance_mps:
             if self._braking_at_limit(train, speed_mps):
-                self.adhesion_limited_steps += 1
+                self.brake_limited_steps += 1
                 return
             raise SafetyViolation(
                 f"t={time_s:.1f} s: {train.vehicle_id} at {speed_mps:.3f} m/s "
@@ -196,11 +196,19 @@ class Controller:
             )
 
     def _braking_at_limit(self, train: ControlledTrain, speed_mps: float) -> bool:
-        """Over its curve because the rail would not let it brake harder (adhesion runs only)."""
-        if self._adhesion is None:
+        """Over its curve, but braking as hard as the rail (or the brakes) allow.
+
+        Two curves may ask for more than the train has: the last step of a stop (about
+        0.5 m/s², more than wet rail or a freight train gives), and, with an adhesion field, a
+        lower adhesion estimate stepping the curve down.  Then the train does all it can, and
+        being past its MA is what stays fatal.  Any other speed above the curve -- an on-board
+        model braking harder than the train can -- is a violation.
+        """
+        if self._adhesion is None and train.permitted_mps > 0.0:
             return False
+        cap = min(train.decel_cap_mps2, self._rules.max_decel_mps2)
         achieved_mps2 = (train.speed_mps - speed_mps) / self._rules.dt_s
-        return achieved_mps2 >= train.decel_cap_mps2 - 1e-3
+        return achieved_mps2 >= cap - 1e-3
 
     def _drive(
         self,

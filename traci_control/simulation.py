@@ -103,6 +103,7 @@ def sumo_session(
                 step_length_s=spec.step_length_s,
                 seed=spec.seed,
                 sumo_signals=False,
+                max_train_length_m=spec.stock.length_m + 100.0,
             )
         )
         try:
@@ -238,7 +239,7 @@ def _records(
         wall_s=wall_s,
         seed=spec.seed,
         approaches=tuple(a for t in trains for a in t.approaches),
-        adhesion_limited_steps=controller.adhesion_limited_steps,
+        brake_limited_steps=controller.brake_limited_steps,
         observations=controller.adhesion_observations,
         trajectories=tuple(controller.trajectories or ()),
     )

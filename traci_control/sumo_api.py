@@ -35,6 +35,7 @@ def sumo_command(
     seed: int,
     sumo_signals: bool,
     extra: Sequence[str] = (),
+    max_train_length_m: float = 1000.0,
 ) -> list[str]:
     """The full SUMO command line; ``sumo_signals`` keeps SUMO's own rail signals in charge."""
     options = [
@@ -58,7 +59,7 @@ def sumo_command(
         "--collision.check-junctions",
         "true",
         "--railway.max-train-length",
-        "1000",
+        f"{max(1000.0, max_train_length_m):.0f}",
         "--railsignal.max-block-length",
         "20000",
         "--railsignal.moving-block.max-dist",
