@@ -1,6 +1,7 @@
 """The sweep engine: sweep points x schemes x seeds -> independent runs -> scheme results.
 
-Every (sweep point, scheme) pair is a *task*: an unimpeded run (one train per direction), the
+Every (sweep point, scheme) pair is a *task*: an unimpeded run (one train per direction; one
+such run per train type of a mix, each train being judged against a lone train of its type), the
 headway search of capacity.headway (its runs decided as results arrive), and, when asked, one
 *report run* at the minimum headway that records trajectories for the charts.  All tasks advance
 together; every run goes through the run store (capacity.runstore), so a finished run is never
@@ -22,6 +23,7 @@ from collections.abc import Callable
 from concurrent.futures import FIRST_COMPLETED, Future, wait
 from dataclasses import dataclass, field
 
+import pandas as pd
 from tqdm import tqdm
 
 from capacity.executors import Executor
@@ -72,7 +74,9 @@ class _Task:
     point: SweepPoint
     plan: SchemePlan
     search: HeadwaySearch
-    unimpeded_s: dict[str, float] | None = None
+    unimpeded_s: dict[str, float] | None = None  # by "direction|stock", once all are in
+    lone_runs: dict[str, float] = field(default_factory=dict)
+    n_types: int = 1  # train types of the mix: one unimpeded run each
     safety: SafetyTally = field(default_factory=SafetyTally)
     failures: int = 0
     report_key: str | None = None
@@ -110,9 +114,12 @@ class Engine:
                          disable=None)
 
     def run(self, study_points: list[SweepPoint]) -> StudyResult:
-        tasks = [_Task(p, plan, _search_of(p)) for p in study_points for plan in plans_of(p.study)]
+        tasks = [_Task(p, plan, _search_of(p), n_types=len(p.study.timetable.mix) or 1)
+                 for p in study_points for plan in plans_of(p.study)]
         for task in tasks:
-            self._submit(task, "unimpeded", task.point.study.sweep.coarse_headways_s[-1], 1)
+            for k in range(task.n_types):
+                self._submit(task, "unimpeded", task.point.study.sweep.coarse_headways_s[-1], 1,
+                             train_type=k)
         try:
             while self._running:
                 done, _ = wait(self._running, return_when=FIRST_COMPLETED)
@@ -141,9 +148,11 @@ class Engine:
             self._submit(task, "report", task.search.min_headway_s, record=True)
 
     def _submit(self, task: _Task, purpose: str, headway_s: float, n_trains: int | None = None,
-                record: bool = False) -> None:
+                record: bool = False, train_type: int | None = None) -> None:
         spec = run_spec(task.point.study, task.plan, headway_s, n_trains)
         spec = dataclasses.replace(spec, record_trajectories=record)
+        if train_type is not None and spec.train_types:  # a lone train of one type of the mix
+            spec = dataclasses.replace(spec, train_types=(spec.train_types[train_type],))
         key = run_key(spec, self._versions)
         if purpose == "report":
             task.report_key = key
@@ -171,15 +180,18 @@ class Engine:
         self._log(pending, "cached" if cached else "ran", records)
         task.safety.add(records)
         if pending.purpose == "unimpeded":
-            frame = records.run_time_frame()
-            task.unimpeded_s = dict(zip(frame["direction"], frame["run_time_s"], strict=True))
+            frame = _by_stock(records.run_time_frame())
+            task.lone_runs.update(zip(frame["direction"], frame["run_time_s"], strict=True))
+            if len(task.lone_runs) == task.n_types * len(set(frame["direction"])):
+                task.unimpeded_s = dict(task.lone_runs)
         elif pending.purpose == "search":
             self._record_probe(task, pending.headway_s, records)
 
     def _record_probe(self, task: _Task, headway_s: float, records: RunRecords) -> None:
         assert task.unimpeded_s is not None
         tolerance = task.point.study.sweep.tolerance
-        probe = judge(headway_s, records.run_time_frame(), task.unimpeded_s, tolerance)
+        probe = judge(headway_s, _by_stock(records.run_time_frame()), task.unimpeded_s,
+                      tolerance)
         task.search.record(probe)
         task.busy.discard(headway_s)
         verdict = "ok" if probe.passed else "late"
@@ -214,6 +226,13 @@ class Engine:
 
     def _count(self, status: str) -> int:
         return sum(1 for r in self._runs if r.status == status)
+
+
+def _by_stock(run_times: pd.DataFrame) -> pd.DataFrame:
+    """Run times keyed "direction|stock": each train is judged against a lone train like it."""
+    keyed = run_times.copy()
+    keyed["direction"] = keyed["direction"] + "|" + keyed["stock"]
+    return keyed
 
 
 def _search_of(point: SweepPoint) -> HeadwaySearch:

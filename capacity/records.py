@@ -34,6 +34,7 @@ class RunTime:
     direction: str
     scheduled_depart_s: float
     end_s: float
+    stock: str = ""  # the train's rolling stock (its name in the mix)
 
     @property
     def run_time_s(self) -> float:
@@ -100,7 +101,8 @@ class RunRecords:
     def run_time_frame(self) -> pd.DataFrame:
         rows = [asdict(r) | {"run_time_s": r.run_time_s} for r in self.run_times]
         return pd.DataFrame(
-            rows, columns=["train", "direction", "scheduled_depart_s", "end_s", "run_time_s"]
+            rows, columns=["train", "direction", "scheduled_depart_s", "end_s", "stock",
+                           "run_time_s"]
         )
 
     def passage_frame(self) -> pd.DataFrame:

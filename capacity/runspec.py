@@ -106,6 +106,13 @@ class RunSpec:
     adhesion: AdhesionSetup | None = None
     record_trajectories: bool = False  # every train's position and speeds every step
     user_line: UserLine | None = None  # a user network; ``corridor`` then only stands in
+    # the train mix: train k of a direction is train_types[k % len]; () = ``stock`` alone
+    train_types: tuple[RollingStock, ...] = ()
+
+    @property
+    def mix(self) -> tuple[RollingStock, ...]:
+        """The trains of the timetable in their repeating order."""
+        return self.train_types or (self.stock,)
 
     @property
     def mas_mps(self) -> float:
@@ -282,4 +289,5 @@ def run_spec(
         speed_tolerance_mps=sim.speed_tolerance_mps,
         adhesion=adhesion_setup(study.adhesion, scheme),
         user_line=user_line_of(study),
+        train_types=study.train_types() if study.timetable.mix else (),
     )

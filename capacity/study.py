@@ -161,6 +161,9 @@ class TimetableConfig(_Strict):
     dwell_s: NonNegativeSeconds = 30.0
     directions: tuple[Literal["up", "down"], ...] = ("up", "down")
     stop_at_stations: bool = True
+    # train mix: the k-th train of a direction is mix[k % len(mix)]; an entry is
+    # "rolling_stock" (the study's train), a key of [stocks], or a library train's name
+    mix: tuple[str, ...] = ()
 
 
 class FixedBlockConfig(_Strict):
@@ -325,6 +328,7 @@ class Study(_Strict):
     description: str = ""
     network: NetworkConfig = NetworkConfig()
     rolling_stock: StockConfig = StockConfig()
+    stocks: dict[str, StockConfig] = Field(default_factory=dict)  # more trains for the mix
     sbd: SbdConfig = SbdConfig()
     timetable: TimetableConfig = TimetableConfig()
     schemes: Annotated[tuple[SchemeConfig, ...], Field(min_length=1)]
@@ -332,6 +336,24 @@ class Study(_Strict):
     sweep: SweepConfig = SweepConfig()
     simulation: SimulationConfig = SimulationConfig()
     outputs: OutputConfig = OutputConfig()
+
+    @model_validator(mode="after")
+    def _mix_known(self) -> Study:
+        for i, name in enumerate(self.timetable.mix):
+            if name != "rolling_stock" and name not in self.stocks and name not in BUILT_IN_STOCK:
+                raise ValueError(f"timetable.mix[{i}]: unknown train {name!r}; use "
+                                 "'rolling_stock', a [stocks] key or a library train")
+        return self
+
+    def train_types(self) -> tuple[RollingStock, ...]:
+        """The mix's trains in order (the study's train alone without a mix)."""
+        def stock(name: str) -> RollingStock:
+            if name == "rolling_stock":
+                return stock_from_config(self.rolling_stock)
+            if name in self.stocks:
+                return stock_from_config(self.stocks[name])
+            return BUILT_IN_STOCK[name]()
+        return tuple(stock(n) for n in self.timetable.mix) or (stock("rolling_stock"),)
 
 
 def scheme_label(scheme: AnySchemeConfig) -> str:

@@ -26,7 +26,7 @@ from capacity.executors import DaskExecutor, Executor, LocalExecutor
 from capacity.ieee1698 import sbd_breakdown
 from capacity.report import sbd_frame
 from capacity.results import tables, write_tables
-from capacity.runspec import SchemePlan, corridor_of, network_for, sbd_of, stock_of
+from capacity.runspec import SchemePlan, corridor_of, network_for, sbd_of
 from capacity.runstore import RunStore
 from capacity.study import FixedBlockConfig, Study
 from capacity.study_axes import sweep_points
@@ -85,7 +85,7 @@ def _network(path: Path, study: Study, plan: SchemePlan, index: int) -> BuiltNet
 
 def _check_train_fits(path: Path, study: Study, net: BuiltNetwork) -> None:
     """A train is inserted standing at its first station: its whole length must fit behind."""
-    length_m = stock_of(study).length_m
+    length_m = max(s.length_m for s in study.train_types())
     for direction in study.timetable.directions:
         room_m = track_database(net, direction).stations[0].stop_pos_m
         if length_m > room_m:

@@ -77,3 +77,28 @@ type = "fixed-block"
 """)
     assert main(["validate", str(study)]) == 2
     assert "schemes[0]" in capsys.readouterr().err
+
+
+def test_a_train_mix_runs_each_train_as_its_own_stock(tmp_path: Path) -> None:
+    """mix = LRV, EMU: trains alternate; each keeps its own length, braking and run time."""
+    code, out = run(tmp_path, """name = "mix"
+[network]
+n_stations = 3
+station_spacing_m = 1500
+[stocks.short_emu]
+name = "emu"
+length_m = 60
+[timetable]
+trains_per_direction = 4
+directions = ["up"]
+mix = ["rolling_stock", "short_emu"]
+""" + SCHEMES)
+    assert code == 0
+    times = load_table(out, "run_times")
+    search = times[times["purpose"] == "search"]
+    assert set(search["stock"]) == {"lrv", "emu"}
+    by_train = search.groupby("train")["stock"].first()
+    assert by_train["up_000"] == "lrv" and by_train["up_001"] == "emu"
+    lone = times[times["purpose"] == "unimpeded"].set_index("stock")["run_time_s"]
+    assert set(lone.index) == {"lrv", "emu"}  # a lone train of each type, each judged by its own
+    assert lone["emu"] < lone["lrv"]  # the EMU accelerates and brakes harder

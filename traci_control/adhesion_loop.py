@@ -104,12 +104,15 @@ class AdhesionLoop:
         return AdhesionMap(track.length_m, rules, np.array(seed))
 
     def true_decel_mps2(
-        self, direction: str, start_m: float, end_m: float, time_s: float
+        self, direction: str, start_m: float, end_m: float, time_s: float,
+        brakes_mps2: float | None = None,
     ) -> float:
-        """Braking the rail allows over a route interval: lowest true mu times g, capped."""
+        """Braking the rail allows over a route interval: lowest true mu times g, capped at
+        the train's brakes (``brakes_mps2``, default the run's)."""
         a, b = self._line[direction].interval(start_m, max(end_m, start_m))
         mu = self._setup.field.min_mu(a, b, time_s)
-        return min(mu * G_MPS2, self._max_decel_mps2)
+        cap = self._max_decel_mps2 if brakes_mps2 is None else brakes_mps2
+        return min(mu * G_MPS2, cap)
 
     def sense(
         self,
@@ -119,9 +122,10 @@ class AdhesionLoop:
         tail_m: float,
         accel_mps2: float,
         time_s: float,
+        brakes_mps2: float | None = None,
     ) -> float:
         """One step of truth, sensing, estimation and reporting; the braking cap it set."""
-        decel = self.true_decel_mps2(direction, tail_m, front_m, time_s)
+        decel = self.true_decel_mps2(direction, tail_m, front_m, time_s, brakes_mps2)
         if not abs(decel - self._decel_set.get(train_id, math.nan)) <= 1e-9:
             sumo_api.set_decel(train_id, decel)
             self._decel_set[train_id] = decel

@@ -20,7 +20,7 @@ Each step it
 from __future__ import annotations
 
 import math
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -34,6 +34,7 @@ from capacity.onboard import (
 )
 from capacity.records import Approach, Passage, RunTime
 from capacity.sbd_table import AdhesionTables
+from capacity.stock import RollingStock
 from capacity.track import TrackDatabase
 from traci_control import sumo_api
 from traci_control.adhesion_loop import AdhesionLoop
@@ -64,6 +65,7 @@ class ControlledTrain:
     ma_m: float = math.inf
     permitted_mps: float = math.inf
     decel_cap_mps2: float = math.inf
+    train_type: int = 0  # index into the controller's mix
     events: list[Event] = field(default_factory=list)
     approach: list[float] | None = None  # [start_s, end_s, min_margin_m, speed_at_min_mps]
     approaches: list[Approach] = field(default_factory=list)
@@ -88,6 +90,7 @@ class Controller:
         rules: ControlRules,
         adhesion: AdhesionLoop | None = None,
         adhesion_tables: AdhesionTables | None = None,
+        mix: Sequence[RollingStock] = (),
     ) -> None:
         self._tracks = tracks
         self._scheme = scheme
@@ -98,7 +101,15 @@ class Controller:
         self.brake_limited_steps = 0
         self.trajectories: list[tuple[str, str, float, float, float, float, float, float]] | None
         self.trajectories = None  # a list when the run records them (record_trajectories)
-        self._station = ServiceBrakingModel(rules.service_decel_mps2, rules.dt_s)
+        # per train type of the mix: its service and emergency rates, its driver's curves
+        self._service_mps2 = [s.service_decel_mps2 for s in mix] or [rules.service_decel_mps2]
+        self._brakes_mps2 = [s.emergency_decel_mps2 for s in mix] or [rules.max_decel_mps2]
+        self._stations = [ServiceBrakingModel(b, rules.dt_s) for b in self._service_mps2]
+        self._authorities: list[AuthorityModel] = [
+            ServiceBrakingModel(b, rules.dt_s) if isinstance(authority, ServiceBrakingModel)
+            else authority
+            for b in self._service_mps2
+        ]
         self._stops = {d: tuple(s.stop_pos_m for s in t.stations) for d, t in tracks.items()}
         self._dwells = {
             d: tuple(rules.dwell_s if s.dwell_s is None else s.dwell_s for s in t.stations)
@@ -114,6 +125,7 @@ class Controller:
         scheduled_depart_s: float,
         depart_pos_m: float,
         length_m: float,
+        train_type: int = 0,
     ) -> None:
         """Take a train SUMO has just inserted (front at ``depart_pos_m``) under control."""
         self._trains[vehicle_id] = ControlledTrain(
@@ -123,6 +135,7 @@ class Controller:
             depart_pos_m,
             length_m,
             initial_state(scheduled_depart_s),
+            train_type=train_type,
         )
 
     def retire(self, vehicle_id: str) -> None:
@@ -206,7 +219,7 @@ class Controller:
         """
         if self._adhesion is None and train.permitted_mps > 0.0:
             return False
-        cap = min(train.decel_cap_mps2, self._rules.max_decel_mps2)
+        cap = min(train.decel_cap_mps2, self._brakes_mps2[train.train_type])
         achieved_mps2 = (train.speed_mps - speed_mps) / self._rules.dt_s
         return achieved_mps2 >= cap - 1e-3
 
@@ -223,7 +236,8 @@ class Controller:
         if self._adhesion is not None:
             accel_mps2 = (speed_mps - train.speed_mps) / rules.dt_s
             train.decel_cap_mps2 = self._adhesion.sense(
-                train.vehicle_id, train.direction, front_m, tail_m, accel_mps2, time_s
+                train.vehicle_id, train.direction, front_m, tail_m, accel_mps2, time_s,
+                self._brakes_mps2[train.train_type],
             )
         train.front_m, train.speed_mps = front_m, speed_mps
         train.state, events = advance(
@@ -253,10 +267,12 @@ class Controller:
             return 0.0, False
         rules = self._rules
         track = self._tracks[train.direction]
-        speed = line_speed_mps(track, front_m, tail_m, rules.service_decel_mps2, rules.dt_s)
+        service_mps2 = self._service_mps2[train.train_type]
+        speed = line_speed_mps(track, front_m, tail_m, service_mps2, rules.dt_s)
         stop_m = stop_target_m(train.state, self._stops[train.direction], rules.stopping)
         if stop_m is not None:
-            speed = min(speed, self._station.permitted_speed_mps(stop_m - front_m))
+            station = self._stations[train.train_type]
+            speed = min(speed, station.permitted_speed_mps(stop_m - front_m))
         if ma_m == math.inf:
             return speed, False
         ma_speed = self._authority_for(train, tail_m, ma_m).permitted_speed_mps(ma_m - front_m)
@@ -265,7 +281,7 @@ class Controller:
     def _authority_for(self, train: ControlledTrain, tail_m: float, ma_m: float) -> AuthorityModel:
         """The on-board model; the adhesion scheme's depends on the mapped adhesion ahead."""
         if self._adhesion_tables is None or self._adhesion is None:
-            return self._authority
+            return self._authorities[train.train_type]
         mu = self._adhesion.sbd_mu(train.vehicle_id, train.direction, tail_m, ma_m)
         return SbdSupervisionModel(self._adhesion_tables.for_mu(mu), self._rules.dt_s)
 
@@ -284,9 +300,10 @@ class Controller:
             _close_approach(train)
             return
         if self._adhesion is None:
-            decel = self._rules.max_decel_mps2
+            decel = self._brakes_mps2[train.train_type]
         else:
-            decel = self._adhesion.true_decel_mps2(train.direction, tail_m, ma_m, time_s)
+            decel = self._adhesion.true_decel_mps2(train.direction, tail_m, ma_m, time_s,
+                                                   self._brakes_mps2[train.train_type])
         margin_m = ma_m - front_m - speed_mps * speed_mps / (2.0 * decel)
         if train.approach is None:
             train.approach = [time_s, time_s, margin_m, speed_mps]
@@ -315,12 +332,12 @@ def passages_of(train: ControlledTrain, track: TrackDatabase) -> list[Passage]:
     ]
 
 
-def run_time_of(train: ControlledTrain, n_stations: int) -> RunTime | None:
+def run_time_of(train: ControlledTrain, n_stations: int, stock: str = "") -> RunTime | None:
     """Scheduled departure from the first station to arrival at / passing the last one."""
     last = n_stations - 1
     for event in train.events:
         if event.station_index == last and event.kind in (EventKind.ARRIVE, EventKind.THROUGH):
             return RunTime(
-                train.vehicle_id, train.direction, train.scheduled_depart_s, event.time_s
+                train.vehicle_id, train.direction, train.scheduled_depart_s, event.time_s, stock
             )
     return None

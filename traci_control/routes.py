@@ -30,9 +30,9 @@ class PlannedTrip:
     dwell_s: float
 
 
-def vtype_xml(stock: RollingStock, max_speed_mps: float) -> str:
+def vtype_xml(stock: RollingStock, max_speed_mps: float, type_id: str = TRAIN_TYPE_ID) -> str:
     attrs = {
-        "id": TRAIN_TYPE_ID,
+        "id": type_id,
         "vClass": "rail",
         "length": f"{stock.length_m:.3f}",
         "accel": f"{stock.max_accel_mps2:.4f}",
@@ -60,16 +60,22 @@ def trip_xml(trip: PlannedTrip) -> str:
     )
 
 
+def type_id_of(index: int) -> str:
+    """The vType id of the mix's ``index``-th train type (the first keeps TRAIN_TYPE_ID)."""
+    return TRAIN_TYPE_ID if index == 0 else f"{TRAIN_TYPE_ID}{index}"
+
+
 def write_route_file(
     path: Path,
-    stock: RollingStock,
+    stock: RollingStock | Sequence[RollingStock],
     max_speed_mps: float,
     routes: Mapping[str, Sequence[str]],
     trips: Iterable[PlannedTrip] = (),
 ) -> Path:
-    """Write vType, routes (id = direction) and trips sorted by departure (notes: unsorted
-    route files drop flows)."""
-    body = [vtype_xml(stock, max_speed_mps)]
+    """Write the vTypes (one per train type, ids from ``type_id_of``), routes (id = direction)
+    and trips sorted by departure (notes: unsorted route files drop flows)."""
+    stocks = [stock] if isinstance(stock, RollingStock) else list(stock)
+    body = [vtype_xml(s, max_speed_mps, type_id_of(k)) for k, s in enumerate(stocks)]
     body += [
         f"    <route id={quoteattr(rid)} edges={quoteattr(' '.join(edges))}/>\n"
         for rid, edges in routes.items()

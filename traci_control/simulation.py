@@ -31,7 +31,7 @@ from networks.trackdb import track_database
 from traci_control import sumo_api
 from traci_control.adhesion_loop import AdhesionLoop
 from traci_control.controller import Controller, ControlRules, passages_of, run_time_of
-from traci_control.routes import TRAIN_TYPE_ID, write_route_file
+from traci_control.routes import type_id_of, write_route_file
 from traci_control.schemes import FixedBlock, MovingBlock, SignallingScheme
 
 SLOWEST_RUN_FACTOR = 4.0  # a run longer than this times the free run time is a deadlock
@@ -42,13 +42,14 @@ class Departure:
     vehicle_id: str
     direction: str
     time_s: float
+    train_type: int = 0  # index into RunSpec.mix (and the vType id, routes.type_id_of)
 
 
 def timetable(spec: RunSpec) -> list[Departure]:
-    t = spec.timetable
+    t, n_types = spec.timetable, len(spec.mix)
     return sorted(
         (
-            Departure(f"{d}_{k:03d}", d, k * t.headway_s)
+            Departure(f"{d}_{k:03d}", d, k * t.headway_s, k % n_types)
             for k in range(t.trains_per_direction)
             for d in t.directions
         ),
@@ -91,7 +92,7 @@ def sumo_session(
     with tempfile.TemporaryDirectory(prefix="capacity-run-") as tmp:
         route_file = write_route_file(
             Path(tmp) / "trains.rou.xml",
-            spec.stock,
+            spec.mix,
             spec.mas_mps * MAX_SPEED_FACTOR,
             {d: net.routes[d] for d in directions},
         )
@@ -103,7 +104,7 @@ def sumo_session(
                 step_length_s=spec.step_length_s,
                 seed=spec.seed,
                 sumo_signals=False,
-                max_train_length_m=spec.stock.length_m + 100.0,
+                max_train_length_m=max(s.length_m for s in spec.mix) + 100.0,
             )
         )
         try:
@@ -158,7 +159,7 @@ class Simulation:
             sumo_api.add_train(
                 dep.vehicle_id,
                 dep.direction,
-                TRAIN_TYPE_ID,
+                type_id_of(dep.train_type),
                 self._tracks[dep.direction].stations[0].stop_pos_m,
             )
             self._waiting[dep.vehicle_id] = dep
@@ -168,7 +169,8 @@ class Simulation:
             dep = self._waiting.pop(vid)
             length_m = sumo_api.take_control(vid)
             depart_pos_m = self._tracks[dep.direction].stations[0].stop_pos_m
-            self.controller.admit(vid, dep.direction, dep.time_s, depart_pos_m, length_m)
+            self.controller.admit(vid, dep.direction, dep.time_s, depart_pos_m, length_m,
+                                  dep.train_type)
         for vid in sumo_api.arrived_ids():
             self.controller.retire(vid)
         _check_collisions(time_s)
@@ -197,7 +199,7 @@ def _controller(
         adhesion = AdhesionLoop(spec.adhesion, tracks, spec.stock.emergency_decel_mps2,
                                 spec.scheme.map_rules, rng)
     controller = Controller(tracks, schemes, make_authority(spec), rules, adhesion,
-                            spec.scheme.adhesion_tables)
+                            spec.scheme.adhesion_tables, spec.mix)
     if spec.record_trajectories:
         controller.trajectories = []
     return controller
@@ -227,7 +229,9 @@ def _records(
     trains = sorted(controller.finished, key=lambda t: t.vehicle_id)
     passages = [p for t in trains for p in passages_of(t, tracks[t.direction])]
     run_times = [
-        r for t in trains if (r := run_time_of(t, len(tracks[t.direction].stations))) is not None
+        r for t in trains
+        if (r := run_time_of(t, len(tracks[t.direction].stations), spec.mix[t.train_type].name))
+        is not None
     ]
     return RunRecords(
         run_id=spec.run_id,
