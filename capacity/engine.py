@@ -45,7 +45,7 @@ class RunLog:
     key: str
     point: str
     scheme: str
-    purpose: str  # "unimpeded" | "search" | "report"
+    purpose: str  # "unimpeded" | "search" | "report" | "timetable" (a given one)
     headway_s: float
     seed: int
     status: str  # "ran" | "cached" | "failed"
@@ -77,6 +77,8 @@ class _Task:
     unimpeded_s: dict[str, float] | None = None  # by "direction|stock", once all are in
     lone_runs: dict[str, float] = field(default_factory=dict)
     n_types: int = 1  # train types of the mix: one unimpeded run each
+    given: bool = False  # a given timetable: one run of it instead of the headway search
+    timetable_probe: Probe | None = None
     safety: SafetyTally = field(default_factory=SafetyTally)
     failures: int = 0
     report_key: str | None = None
@@ -114,7 +116,8 @@ class Engine:
                          disable=None)
 
     def run(self, study_points: list[SweepPoint]) -> StudyResult:
-        tasks = [_Task(p, plan, _search_of(p), n_types=len(p.study.timetable.mix) or 1)
+        tasks = [_Task(p, plan, _search_of(p), n_types=len(p.study.train_types()),
+                       given=bool(p.study.timetable.departures))
                  for p in study_points for plan in plans_of(p.study)]
         for task in tasks:
             for k in range(task.n_types):
@@ -138,6 +141,12 @@ class Engine:
         """Submit what the task needs next: search headways, then its report run."""
         if task.unimpeded_s is None or task.dead:
             return
+        if task.given:
+            if not task.report_wanted:
+                task.report_wanted = True
+                self._submit(task, "timetable", task.point.study.timetable.headway_s,
+                             record=True)
+            return
         for h in task.search.pending():
             if h not in task.busy:
                 task.busy.add(h)
@@ -152,9 +161,10 @@ class Engine:
         spec = run_spec(task.point.study, task.plan, headway_s, n_trains)
         spec = dataclasses.replace(spec, record_trajectories=record)
         if train_type is not None and spec.train_types:  # a lone train of one type of the mix
-            spec = dataclasses.replace(spec, train_types=(spec.train_types[train_type],))
+            spec = dataclasses.replace(spec, train_types=(spec.train_types[train_type],),
+                                       train_sbds=(spec.train_sbds[train_type],))
         key = run_key(spec, self._versions)
-        if purpose == "report":
+        if purpose in ("report", "timetable"):
             task.report_key = key
         future: Future[RunRecords] = Future()
         cached = None if self._force else self._store.load(key)
@@ -186,6 +196,10 @@ class Engine:
                 task.unimpeded_s = dict(task.lone_runs)
         elif pending.purpose == "search":
             self._record_probe(task, pending.headway_s, records)
+        elif pending.purpose == "timetable":
+            assert task.unimpeded_s is not None
+            task.timetable_probe = judge(math.nan, _by_stock(records.run_time_frame()),
+                                         task.unimpeded_s, task.point.study.sweep.tolerance)
 
     def _record_probe(self, task: _Task, headway_s: float, records: RunRecords) -> None:
         assert task.unimpeded_s is not None
@@ -245,6 +259,11 @@ def _result(task: _Task) -> SchemeResult:
     probes = tuple(sorted(search.probes.values(), key=lambda p: p.headway_s))
     if task.dead:
         status, min_headway_s = "failed (unimpeded run)", math.nan
+    elif task.given:
+        probe = task.timetable_probe
+        status = "failed (timetable run)" if probe is None else (
+            f"timetable {'ok' if probe.passed else 'late'}, worst delay {probe.max_excess:.1%}")
+        probes, min_headway_s = ((probe,) if probe else ()), math.nan
     else:
         status, min_headway_s = search.status, search.min_headway_s
     if task.failures:

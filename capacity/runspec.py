@@ -90,6 +90,8 @@ class Timetable:
     dwell_s: float
     directions: tuple[str, ...]
     stop_at_stations: bool
+    # a given timetable: (departure s, direction, train type index), the headway unused
+    departures: tuple[tuple[float, str, int], ...] = ()
 
 
 @dataclass(frozen=True, slots=True)
@@ -108,6 +110,7 @@ class RunSpec:
     user_line: UserLine | None = None  # a user network; ``corridor`` then only stands in
     # the train mix: train k of a direction is train_types[k % len]; () = ``stock`` alone
     train_types: tuple[RollingStock, ...] = ()
+    train_sbds: tuple[Ieee1698Parameters, ...] = ()  # each type's worst-case SBD parameters
 
     @property
     def mix(self) -> tuple[RollingStock, ...]:
@@ -115,9 +118,18 @@ class RunSpec:
         return self.train_types or (self.stock,)
 
     @property
+    def mix_sbds(self) -> tuple[Ieee1698Parameters, ...]:
+        """Each train type's worst-case SBD parameters, in the order of ``mix``."""
+        return self.train_sbds or (self.sbd,) * len(self.mix)
+
+    @property
     def mas_mps(self) -> float:
         """The line's maximum authorised speed."""
         return self.user_line.mas_mps if self.user_line is not None else self.corridor.mas_mps
+
+
+def _has_types(study: Study) -> bool:
+    return bool(study.timetable.mix or study.timetable.departures)
 
 
 def user_line_of(study: Study) -> UserLine | None:
@@ -259,7 +271,14 @@ def timetable_of(study: Study, headway_s: float | None = None) -> Timetable:
         dwell_s=t.dwell_s,
         directions=t.directions,
         stop_at_stations=t.stop_at_stations,
+        departures=_departures(study),
     )
+
+
+def _departures(study: Study) -> tuple[tuple[float, str, int], ...]:
+    names = list(dict.fromkeys(d.train for d in study.timetable.departures))
+    return tuple((d.time_s, d.direction, names.index(d.train))
+                 for d in study.timetable.departures)
 
 
 def run_spec(
@@ -270,8 +289,8 @@ def run_spec(
 ) -> RunSpec:
     """One run of ``scheme`` at ``headway_s``; ``n_trains=1`` gives the unimpeded run."""
     timetable = timetable_of(study, headway_s)
-    if n_trains is not None:
-        timetable = dataclasses.replace(timetable, trains_per_direction=n_trains)
+    if n_trains is not None:  # a lone train: the generated timetable, not the given one
+        timetable = dataclasses.replace(timetable, trains_per_direction=n_trains, departures=())
     run_id = (
         f"{scheme.label} at headway {headway_s:g} s "
         f"({timetable.trains_per_direction} trains per direction)"
@@ -289,5 +308,7 @@ def run_spec(
         speed_tolerance_mps=sim.speed_tolerance_mps,
         adhesion=adhesion_setup(study.adhesion, scheme),
         user_line=user_line_of(study),
-        train_types=study.train_types() if study.timetable.mix else (),
+        train_types=study.train_types() if _has_types(study) else (),
+        train_sbds=tuple(Ieee1698Parameters(**o) for o in study.train_sbd_overrides())
+        if _has_types(study) else (),
     )

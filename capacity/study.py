@@ -108,6 +108,9 @@ class StockConfig(_Strict):
     service_decel_mps2: PositiveAcceleration | None = None
     emergency_decel_mps2: PositiveAcceleration | None = None
     mass_kg: PositiveMass | None = None
+    # this train's IEEE 1698 overrides on top of the study's [sbd]: its on-board model under
+    # moving-block-worst-case (a train mix can mix on-board models)
+    sbd: SbdConfig | None = None
 
     @model_validator(mode="after")
     def _fill_from_library(self) -> StockConfig:
@@ -153,6 +156,14 @@ class SbdConfig(_Strict):
         return {k: v for k, v in self.model_dump().items() if v is not None}
 
 
+class DepartureConfig(_Strict):
+    """One train of a given timetable: when it leaves its first station, which way, which train."""
+
+    time_s: NonNegativeSeconds
+    direction: Literal["up", "down"]
+    train: str = "rolling_stock"  # as in mix: "rolling_stock", a [stocks] key or a library name
+
+
 class TimetableConfig(_Strict):
     """The traffic; ``headway_s`` is only a default, the sweep searches the headway itself."""
 
@@ -164,6 +175,18 @@ class TimetableConfig(_Strict):
     # train mix: the k-th train of a direction is mix[k % len(mix)]; an entry is
     # "rolling_stock" (the study's train), a key of [stocks], or a library train's name
     mix: tuple[str, ...] = ()
+    # a given timetable instead of the headway search: evaluated as it stands
+    departures: tuple[DepartureConfig, ...] = ()
+
+    @model_validator(mode="after")
+    def _departures_or_mix(self) -> TimetableConfig:
+        if self.departures and self.mix:
+            raise ValueError("give departures (each names its train) or mix, not both")
+        for i, d in enumerate(self.departures):
+            if d.direction not in self.directions:
+                raise ValueError(f"departures[{i}]: direction {d.direction!r} is not one of "
+                                 f"directions {list(self.directions)}")
+        return self
 
 
 class FixedBlockConfig(_Strict):
@@ -337,23 +360,40 @@ class Study(_Strict):
     simulation: SimulationConfig = SimulationConfig()
     outputs: OutputConfig = OutputConfig()
 
+    @property
+    def _train_names(self) -> tuple[str, ...]:
+        """The mix, or the distinct trains of the given departures in order of appearance."""
+        if self.timetable.departures:
+            return tuple(dict.fromkeys(d.train for d in self.timetable.departures))
+        return self.timetable.mix
+
     @model_validator(mode="after")
     def _mix_known(self) -> Study:
-        for i, name in enumerate(self.timetable.mix):
+        for i, name in enumerate(self._train_names):
             if name != "rolling_stock" and name not in self.stocks and name not in BUILT_IN_STOCK:
                 raise ValueError(f"timetable.mix[{i}]: unknown train {name!r}; use "
                                  "'rolling_stock', a [stocks] key or a library train")
         return self
 
+    def train_configs(self) -> tuple[StockConfig, ...]:
+        """The mix's train entries in order (the study's train alone without a mix)."""
+        def config(name: str) -> StockConfig:
+            if name == "rolling_stock":
+                return self.rolling_stock
+            if name in self.stocks:
+                return self.stocks[name]
+            return StockConfig.model_validate({"name": name})
+        return tuple(config(n) for n in self._train_names) or (self.rolling_stock,)
+
     def train_types(self) -> tuple[RollingStock, ...]:
         """The mix's trains in order (the study's train alone without a mix)."""
-        def stock(name: str) -> RollingStock:
-            if name == "rolling_stock":
-                return stock_from_config(self.rolling_stock)
-            if name in self.stocks:
-                return stock_from_config(self.stocks[name])
-            return BUILT_IN_STOCK[name]()
-        return tuple(stock(n) for n in self.timetable.mix) or (stock("rolling_stock"),)
+        return tuple(stock_from_config(c) for c in self.train_configs())
+
+    def train_sbd_overrides(self) -> tuple[dict[str, float], ...]:
+        """Each mix entry's IEEE 1698 overrides: the study's [sbd], then the train's own."""
+        base = self.sbd.overrides()
+        return tuple({**base, **(c.sbd.overrides() if c.sbd else {})}
+                     for c in self.train_configs())
 
 
 def scheme_label(scheme: AnySchemeConfig) -> str:

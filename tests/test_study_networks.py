@@ -102,3 +102,49 @@ mix = ["rolling_stock", "short_emu"]
     lone = times[times["purpose"] == "unimpeded"].set_index("stock")["run_time_s"]
     assert set(lone.index) == {"lrv", "emu"}  # a lone train of each type, each judged by its own
     assert lone["emu"] < lone["lrv"]  # the EMU accelerates and brakes harder
+
+
+def test_each_train_of_a_mix_has_its_own_on_board_sbd() -> None:
+    """[stocks.x] sbd overrides the study's [sbd] for that train's worst-case supervision."""
+    from capacity.runspec import run_spec
+    from capacity.study import Study
+    from capacity.sweep import plans_of
+    from traci_control.simulation import make_authorities
+
+    study = Study.model_validate({
+        "stocks": {"quick": {"name": "emu", "sbd": {"reaction_time_s": 2.0}}},
+        "timetable": {"mix": ["rolling_stock", "quick"]},
+        "schemes": [{"type": "moving-block-worst-case"}],
+    })
+    spec = run_spec(study, plans_of(study)[0], 120.0)
+    assert [p.reaction_time_s for p in spec.mix_sbds] == [8.0, 2.0]
+    lrv, emu = make_authorities(spec)
+    # SBD(0) shrinks by the 6 s of reaction at the 3 mph overspeed
+    assert lrv.min_standstill_gap_m() - emu.min_standstill_gap_m() == pytest.approx(
+        6.0 * 3 * 0.44704, rel=1e-6)
+
+
+def test_a_given_timetable_is_evaluated_as_it_stands(tmp_path: Path) -> None:
+    """Departures instead of a headway: one run of them, judged train by train, occupancy."""
+    code, out = run(tmp_path, """name = "given"
+[network]
+n_stations = 3
+station_spacing_m = 1500
+[timetable]
+directions = ["up"]
+departures = [
+  { time_s = 0, direction = "up" },
+  { time_s = 60, direction = "up", train = "emu" },
+  { time_s = "5 min", direction = "up" },
+]
+""" + SCHEMES)
+    assert code == 0
+    summary = load_table(out, "summary")
+    assert summary["status"].str.startswith("timetable").all()
+    runs = load_table(out, "runs")
+    assert sorted(runs["purpose"]) == ["timetable", "unimpeded", "unimpeded"]
+    times = load_table(out, "run_times")
+    given = times[times["purpose"] == "timetable"].sort_values("scheduled_depart_s")
+    assert given["scheduled_depart_s"].tolist() == [0.0, 60.0, 300.0]
+    assert given["stock"].tolist() == ["lrv", "emu", "lrv"]
+    assert summary["occupancy_pct"].notna().all()

@@ -86,7 +86,7 @@ class Controller:
         self,
         tracks: Mapping[str, TrackDatabase],
         scheme: Mapping[str, SignallingScheme],
-        authority: AuthorityModel,
+        authority: AuthorityModel | Sequence[AuthorityModel],
         rules: ControlRules,
         adhesion: AdhesionLoop | None = None,
         adhesion_tables: AdhesionTables | None = None,
@@ -94,7 +94,6 @@ class Controller:
     ) -> None:
         self._tracks = tracks
         self._scheme = scheme
-        self._authority = authority
         self._rules = rules
         self._adhesion = adhesion
         self._adhesion_tables = adhesion_tables
@@ -105,11 +104,7 @@ class Controller:
         self._service_mps2 = [s.service_decel_mps2 for s in mix] or [rules.service_decel_mps2]
         self._brakes_mps2 = [s.emergency_decel_mps2 for s in mix] or [rules.max_decel_mps2]
         self._stations = [ServiceBrakingModel(b, rules.dt_s) for b in self._service_mps2]
-        self._authorities: list[AuthorityModel] = [
-            ServiceBrakingModel(b, rules.dt_s) if isinstance(authority, ServiceBrakingModel)
-            else authority
-            for b in self._service_mps2
-        ]
+        self._authorities = list(authority) if isinstance(authority, Sequence) else [authority]
         self._stops = {d: tuple(s.stop_pos_m for s in t.stations) for d, t in tracks.items()}
         self._dwells = {
             d: tuple(rules.dwell_s if s.dwell_s is None else s.dwell_s for s in t.stations)

@@ -46,7 +46,15 @@ class Departure:
 
 
 def timetable(spec: RunSpec) -> list[Departure]:
+    """The departures: the given timetable, or every ``headway_s`` in each direction."""
     t, n_types = spec.timetable, len(spec.mix)
+    if t.departures:
+        count: dict[str, int] = {}
+        given = []
+        for time_s, direction, train_type in sorted(t.departures):
+            k = count[direction] = count.get(direction, -1) + 1
+            given.append(Departure(f"{direction}_{k:03d}", direction, time_s, train_type))
+        return sorted(given, key=lambda dep: (dep.time_s, dep.vehicle_id))
     return sorted(
         (
             Departure(f"{d}_{k:03d}", d, k * t.headway_s, k % n_types)
@@ -67,17 +75,22 @@ def make_scheme(plan: SchemePlan, track: TrackDatabase) -> SignallingScheme:
 
 
 def make_authority(spec: RunSpec) -> AuthorityModel:
-    """The on-board model; the adhesion scheme's dry-rail table stands in until it looks up."""
-    plan = spec.scheme
+    """The on-board model of the study's train (the first of ``make_authorities``)."""
+    return make_authorities(spec)[0]
+
+
+def make_authorities(spec: RunSpec) -> list[AuthorityModel]:
+    """Each train type's on-board model; the adhesion scheme's lowest-adhesion table stands in
+    until it looks up the adhesion ahead."""
+    plan, dt = spec.scheme, spec.step_length_s
     if plan.sbd_table is not None:
-        return SbdSupervisionModel(plan.sbd_table, spec.step_length_s)
+        return [SbdSupervisionModel(plan.sbd_table, dt)] * len(spec.mix)
     if plan.adhesion_tables is not None:
-        return SbdSupervisionModel(plan.adhesion_tables.tables[0], spec.step_length_s)
+        return [SbdSupervisionModel(plan.adhesion_tables.tables[0], dt)] * len(spec.mix)
     if plan.kind == "moving-block-worst-case":
-        return SbdSupervisionModel.from_parameters(
-            spec.sbd, spec.mas_mps * MAX_SPEED_FACTOR, spec.step_length_s
-        )
-    return ServiceBrakingModel(spec.stock.service_decel_mps2, spec.step_length_s)
+        top_mps = spec.mas_mps * MAX_SPEED_FACTOR
+        return [SbdSupervisionModel.from_parameters(p, top_mps, dt) for p in spec.mix_sbds]
+    return [ServiceBrakingModel(s.service_decel_mps2, dt) for s in spec.mix]
 
 
 @contextmanager
@@ -198,7 +211,7 @@ def _controller(
         rng = np.random.default_rng(spec.seed)
         adhesion = AdhesionLoop(spec.adhesion, tracks, spec.stock.emergency_decel_mps2,
                                 spec.scheme.map_rules, rng)
-    controller = Controller(tracks, schemes, make_authority(spec), rules, adhesion,
+    controller = Controller(tracks, schemes, make_authorities(spec), rules, adhesion,
                             spec.scheme.adhesion_tables, spec.mix)
     if spec.record_trajectories:
         controller.trajectories = []
