@@ -77,6 +77,7 @@ class _Task:
     unimpeded_s: dict[str, float] | None = None  # by "direction|stock", once all are in
     lone_runs: dict[str, float] = field(default_factory=dict)
     n_types: int = 1  # train types of the mix: one unimpeded run each
+    n_references: int = 1  # distinct train names among them (one reference run time each)
     given: bool = False  # a given timetable: one run of it instead of the headway search
     timetable_probe: Probe | None = None
     safety: SafetyTally = field(default_factory=SafetyTally)
@@ -117,6 +118,7 @@ class Engine:
 
     def run(self, study_points: list[SweepPoint]) -> StudyResult:
         tasks = [_Task(p, plan, _search_of(p), n_types=len(p.study.train_types()),
+                       n_references=len({s.name for s in p.study.train_types()}),
                        given=bool(p.study.timetable.departures))
                  for p in study_points for plan in plans_of(p.study)]
         for task in tasks:
@@ -192,7 +194,7 @@ class Engine:
         if pending.purpose == "unimpeded":
             frame = _by_stock(records.run_time_frame())
             task.lone_runs.update(zip(frame["direction"], frame["run_time_s"], strict=True))
-            if len(task.lone_runs) == task.n_types * len(set(frame["direction"])):
+            if len(task.lone_runs) == task.n_references * len(set(frame["direction"])):
                 task.unimpeded_s = dict(task.lone_runs)
         elif pending.purpose == "search":
             self._record_probe(task, pending.headway_s, records)

@@ -386,8 +386,14 @@ class Study(_Strict):
         return tuple(config(n) for n in self._train_names) or (self.rolling_stock,)
 
     def train_types(self) -> tuple[RollingStock, ...]:
-        """The mix's trains in order (the study's train alone without a mix)."""
-        return tuple(stock_from_config(c) for c in self.train_configs())
+        """The mix's trains in order (the study's train alone without a mix), each named as
+        the mix names it (a [stocks] key, a library name, or the study train's own name)."""
+        names = self._train_names or ("rolling_stock",)
+        return tuple(
+            dataclasses.replace(stock_from_config(c), name=n)
+            if n != "rolling_stock" else stock_from_config(c)
+            for n, c in zip(names, self.train_configs(), strict=True)
+        )
 
     def train_sbd_overrides(self) -> tuple[dict[str, float], ...]:
         """Each mix entry's IEEE 1698 overrides: the study's [sbd], then the train's own."""

@@ -96,12 +96,12 @@ mix = ["rolling_stock", "short_emu"]
     assert code == 0
     times = load_table(out, "run_times")
     search = times[times["purpose"] == "search"]
-    assert set(search["stock"]) == {"lrv", "emu"}
+    assert set(search["stock"]) == {"lrv", "short_emu"}  # the mix's names for its trains
     by_train = search.groupby("train")["stock"].first()
-    assert by_train["up_000"] == "lrv" and by_train["up_001"] == "emu"
+    assert by_train["up_000"] == "lrv" and by_train["up_001"] == "short_emu"
     lone = times[times["purpose"] == "unimpeded"].set_index("stock")["run_time_s"]
-    assert set(lone.index) == {"lrv", "emu"}  # a lone train of each type, each judged by its own
-    assert lone["emu"] < lone["lrv"]  # the EMU accelerates and brakes harder
+    assert set(lone.index) == {"lrv", "short_emu"}  # a lone train of each type: its reference
+    assert lone["short_emu"] < lone["lrv"]  # the EMU accelerates and brakes harder
 
 
 def test_each_train_of_a_mix_has_its_own_on_board_sbd() -> None:
