@@ -42,7 +42,7 @@ def main() -> None:
             times[jobs] = wall_s(args.study, jobs, Path(tmp) / f"jobs-{jobs}")
             print(f"--jobs {jobs}: {times[jobs]:7.1f} s")
     base = times[args.jobs[0]]
-    for jobs, t in times.items():
+    for jobs, t in list(times.items())[1:]:
         print(f"speed-up --jobs {jobs} over --jobs {args.jobs[0]}: {base / t:.2f}")
 
 
