@@ -23,15 +23,15 @@ from capacity.sbd_config import load_sbd_study
 from capacity.sbd_table import AdhesionTables, SbdTable, adhesion_tables, statistical_table
 from capacity.stock import RollingStock
 from capacity.study import (
-    AdhesionConfig,
     AnySchemeConfig,
     MovingBlockAdhesionConfig,
     MovingBlockConfig,
     MovingBlockStatisticalConfig,
     Study,
     scheme_label,
-    stock_from_config,
 )
+from capacity.study_adhesion import AdhesionConfig
+from capacity.study_stock import stock_from_config
 from networks.build import BuiltNetwork, build_network, default_corridor
 from networks.lrt import CorridorSpec
 from networks.user import UserLine, load_user_line, user_network

@@ -5,7 +5,9 @@ Names carry the SI unit (``_m``, ``_s``, ``_mps``, ``_mps2``, ``_kg``); a value 
 number or a string with its unit, "50 mph", "3530 ft" (:mod:`capacity.quantities`).
 ``load_study`` is the only entry point; it raises :class:`capacity.errors.StudyError` for
 anything a user can get wrong, including every point of ``[sweep] axes``
-(:mod:`capacity.study_axes`).
+(:mod:`capacity.study_axes`).  The tables of the trains are in :mod:`capacity.study_stock`,
+``[adhesion]`` in :mod:`capacity.study_adhesion`, their field types in
+:mod:`capacity.study_fields`.
 """
 
 from __future__ import annotations
@@ -14,11 +16,9 @@ import dataclasses
 import tomllib
 from collections.abc import Mapping
 from pathlib import Path
-from typing import Annotated, Any, Final, Literal
+from typing import Annotated, Any, Literal
 
 from pydantic import (
-    BaseModel,
-    ConfigDict,
     Field,
     StrictInt,
     ValidationError,
@@ -28,37 +28,25 @@ from pydantic import (
 from pydantic_core import ErrorDetails
 
 from capacity.errors import StudyError
-from capacity.quantities import (
-    Kilograms,
-    Metres,
-    MetresPerSecond,
-    MetresPerSecondSquared,
-    Seconds,
-)
+from capacity.quantities import Metres, Seconds
 from capacity.stock import BUILT_IN_STOCK, RollingStock
+from capacity.study_adhesion import AdhesionConfig
+from capacity.study_fields import (
+    NonNegativeMetres,
+    NonNegativeSeconds,
+    NonNegativeSpeed,
+    PositiveMetres,
+    PositiveSeconds,
+    PositiveSpeed,
+    StrictModel,
+)
+from capacity.study_stock import SbdConfig, StockConfig, stock_from_config
 from networks.user import load_user_line
-
-POSITIVE: Final = Field(gt=0, allow_inf_nan=False)
-NON_NEGATIVE: Final = Field(ge=0, allow_inf_nan=False)
-PositiveMetres = Annotated[Metres, POSITIVE]
-NonNegativeMetres = Annotated[Metres, NON_NEGATIVE]
-PositiveSeconds = Annotated[Seconds, POSITIVE]
-NonNegativeSeconds = Annotated[Seconds, NON_NEGATIVE]
-PositiveSpeed = Annotated[MetresPerSecond, POSITIVE]
-NonNegativeSpeed = Annotated[MetresPerSecond, NON_NEGATIVE]
-PositiveAcceleration = Annotated[MetresPerSecondSquared, POSITIVE]
-NonNegativeAcceleration = Annotated[MetresPerSecondSquared, NON_NEGATIVE]
-PositiveMass = Annotated[Kilograms, POSITIVE]
-NonNegativeFloat = Annotated[float, NON_NEGATIVE]
 
 QUICKSTART = Path(__file__).resolve().parent.parent / "studies" / "quickstart.toml"
 
 
-class _Strict(BaseModel):
-    model_config = ConfigDict(extra="forbid", frozen=True)
-
-
-class NetworkConfig(_Strict):
+class NetworkConfig(StrictModel):
     """The line: the built-in corridor generator (``lrt-line``: the dissertation's 15-mile LRT
     line, Appendix C, plus any sections below), or a user network (``name = "user"`` and
     ``folder``: a SUMO net, its trainStops and a line.toml, networks.user)."""
@@ -84,79 +72,7 @@ class NetworkConfig(_Strict):
         return self
 
 
-StockName = Literal[
-    "lrv", "emu", "unit-freight", "unit-aluminum-coal", "manifest-freight",
-    "intermodal-freight", "custom",
-]
-STOCK_FIELDS: Final = (
-    "length_m", "max_accel_mps2", "service_decel_mps2", "emergency_decel_mps2", "mass_kg",
-)
-
-
-class StockConfig(_Strict):
-    """A train of the library (capacity.stock.BUILT_IN_STOCK), or ``name = "custom"``.
-
-    A library train takes any of the five values as an override; the others come from the
-    library, where a new length or service rate also changes what follows from it (cars and
-    mass, the emergency rate at least the service rate).  A custom train needs all five.
-    After validation every value is filled in, so ``model_dump`` shows the train used.
-    """
-
-    name: StockName = "lrv"
-    length_m: PositiveMetres | None = None
-    max_accel_mps2: PositiveAcceleration | None = None
-    service_decel_mps2: PositiveAcceleration | None = None
-    emergency_decel_mps2: PositiveAcceleration | None = None
-    mass_kg: PositiveMass | None = None
-    # this train's IEEE 1698 overrides on top of the study's [sbd]: its on-board model under
-    # moving-block-worst-case (a train mix can mix on-board models)
-    sbd: SbdConfig | None = None
-
-    @model_validator(mode="after")
-    def _fill_from_library(self) -> StockConfig:
-        stock = stock_from_config(self)
-        for field in STOCK_FIELDS:
-            if getattr(self, field) is None:
-                # Filled in, not given: stays out of model_fields_set, so that a sweep point
-                # rebuilt from what was given derives it again (capacity.study_axes).
-                object.__setattr__(self, field, getattr(stock, field))
-        return self
-
-
-def stock_from_config(config: StockConfig) -> RollingStock:
-    """The train of ``[rolling_stock]``: a library entry with its overrides, or custom."""
-    given = {f: getattr(config, f) for f in STOCK_FIELDS if getattr(config, f) is not None}
-    if config.name == "custom":
-        missing = [f for f in STOCK_FIELDS if f not in given]
-        if missing:
-            raise ValueError(f"custom stock needs all of {', '.join(STOCK_FIELDS)}; "
-                             f"missing {', '.join(missing)}")
-        return RollingStock("custom", **given)
-    stock = BUILT_IN_STOCK[config.name](
-        length_m=given.pop("length_m", None),
-        service_decel_mps2=given.pop("service_decel_mps2", None))
-    return dataclasses.replace(stock, **given)
-
-
-class SbdConfig(_Strict):
-    """IEEE 1698 parameter overrides (defaults: 001_0580496f3dee73eb.txt §3.2)."""
-
-    overspeed_mps: NonNegativeSpeed | None = None
-    reaction_time_s: NonNegativeSeconds | None = None
-    runaway_accel_mps2: NonNegativeAcceleration | None = None
-    runaway_time_s: NonNegativeSeconds | None = None
-    propulsion_removal_s: NonNegativeSeconds | None = None
-    dead_time_s: NonNegativeSeconds | None = None
-    build_up_s: NonNegativeSeconds | None = None
-    build_up_fraction: Annotated[float, Field(gt=0, le=1)] | None = None
-    brake_rate_mps2: PositiveAcceleration | None = None
-    overhang_m: NonNegativeMetres | None = None
-
-    def overrides(self) -> dict[str, float]:
-        return {k: v for k, v in self.model_dump().items() if v is not None}
-
-
-class DepartureConfig(_Strict):
+class DepartureConfig(StrictModel):
     """One train of a given timetable: when it leaves its first station, which way, which train."""
 
     time_s: NonNegativeSeconds
@@ -164,7 +80,7 @@ class DepartureConfig(_Strict):
     train: str = "rolling_stock"  # as in mix: "rolling_stock", a [stocks] key or a library name
 
 
-class TimetableConfig(_Strict):
+class TimetableConfig(StrictModel):
     """The traffic; ``headway_s`` is only a default, the sweep searches the headway itself."""
 
     headway_s: PositiveSeconds = 180.0
@@ -189,7 +105,7 @@ class TimetableConfig(_Strict):
         return self
 
 
-class FixedBlockConfig(_Strict):
+class FixedBlockConfig(StrictModel):
     type: Literal["fixed-block"]
     label: str | None = None
     aspects: Literal[2, 3, 4] = 3
@@ -211,13 +127,13 @@ class FixedBlockConfig(_Strict):
         return self
 
 
-class MovingBlockConfig(_Strict):
+class MovingBlockConfig(StrictModel):
     type: Literal["moving-block-worst-case"]
     label: str | None = None
     margin_m: NonNegativeMetres = 0.0
 
 
-class MovingBlockStatisticalConfig(_Strict):
+class MovingBlockStatisticalConfig(StrictModel):
     """Moving block whose SBD is the exceedance SBD of an SBD CONFIG file (``capacity sbd``)."""
 
     type: Literal["moving-block-statistical"]
@@ -226,7 +142,7 @@ class MovingBlockStatisticalConfig(_Strict):
     sbd_config: str = "sbd/thurston_table2.toml"  # relative to the study file
 
 
-class MovingBlockAdhesionConfig(_Strict):
+class MovingBlockAdhesionConfig(StrictModel):
     """Moving block on estimated adhesion: parts H+I from the adhesion map ahead (ch. 6-7)."""
 
     type: Literal["moving-block-adhesion"]
@@ -253,42 +169,10 @@ AnySchemeConfig = (
 SchemeConfig = Annotated[AnySchemeConfig, Field(discriminator="type")]
 
 
-class AdhesionZoneConfig(_Strict):
-    """A low-adhesion film on the rail, metres from the first station along the line."""
-
-    start_m: NonNegativeMetres
-    end_m: PositiveMetres
-    kind: Literal["lubricated", "leaf"]
-    level: Annotated[float, Field(ge=0, le=1)] = 1.0
-
-    @model_validator(mode="after")
-    def _ordered(self) -> AdhesionZoneConfig:
-        if self.end_m <= self.start_m:
-            raise ValueError("end_m must be greater than start_m")
-        return self
-
-
-class AdhesionConfig(_Strict):
-    """The ground-truth adhesion of the line and the trains' sensing (capacity.adhesion_field)."""
-
-    zones: tuple[AdhesionZoneConfig, ...] = ()
-    rain_start_s: NonNegativeSeconds | None = None
-    rain_ramp_s: NonNegativeSeconds = 300.0  # 0: a step
-    rain_level: Annotated[float, Field(ge=0, le=1)] = 1.0
-    mu_dry: Annotated[float, Field(gt=0, lt=1)] = 0.20
-    mu_water: Annotated[float, Field(gt=0, lt=1)] = 0.09
-    mu_grease: Annotated[float, Field(gt=0, lt=1)] = 0.05
-    sensor_noise_sd: NonNegativeFloat = 0.02
-    quantisation_bits: Annotated[int, Field(ge=1, le=24)] = 8
-    observation_noise_sd: NonNegativeFloat = 0.005
-    observe_accel_mps2: PositiveAcceleration = 0.3
-    forgetting_factor: Annotated[float, Field(gt=0, le=1)] = 0.98
-
-
 Seed = Annotated[StrictInt, Field(ge=0)]
 
 
-class SweepConfig(_Strict):
+class SweepConfig(StrictModel):
     """The headway search of every scheme, at every point of ``axes`` x ``seeds``.
 
     ``axes`` maps a key path of the study ("network.mas_mps", "schemes[0].block_length_m") to
@@ -334,19 +218,19 @@ def _flat_axes(axes: Mapping[Any, Any], prefix: str = "") -> dict[str, Any]:
     return flat
 
 
-class SimulationConfig(_Strict):
+class SimulationConfig(StrictModel):
     step_length_s: Annotated[Seconds, Field(gt=0, le=5)] = 1.0
     seed: Annotated[int, Field(ge=0)] = 0
     speed_tolerance_mps: NonNegativeSpeed = 0.05
     jobs: Annotated[int, Field(ge=1)] | None = None
 
 
-class OutputConfig(_Strict):
+class OutputConfig(StrictModel):
     dir: str | None = None
     chart: str = "headway.png"
 
 
-class Study(_Strict):
+class Study(StrictModel):
     name: str = "study"
     description: str = ""
     network: NetworkConfig = NetworkConfig()

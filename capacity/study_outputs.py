@@ -20,7 +20,7 @@ import numpy as np
 import numpy.typing as npt
 import pandas as pd
 
-from capacity import charts
+from capacity import charts, track_charts
 from capacity.blocking import (
     approach_blocks_of,
     blocking_stairs,
@@ -204,14 +204,14 @@ def _track_charts(study: Study, schemes: list[_Scheme],
         start_s = float(traj["time_s"].min())
         end_s = min(start_s + OCCUPANCY_WINDOW_S, float(traj["time_s"].max()))
         stations = stations_frame(s.tracks)
-        out.append((f"Time-distance: {s.plan.label}", charts.marey_chart(
+        out.append((f"Time-distance: {s.plan.label}", track_charts.marey_chart(
             traj, _blocks(s), stations, start_s, end_s, direction,
             folder / f"marey_{s.plan.label}.png", service_decel_mps2=decel,
             approach_blocks=approach_blocks_of(s.plan.aspects)),
             f"{direction}, first hour of the run at the minimum headway"))
         trains = sorted(traj.loc[traj["direction"] == direction, "train"].unique())
         train = trains[len(trains) // 2]
-        out.append((f"Speed-distance: {s.plan.label}, {train}", charts.speed_distance_chart(
+        out.append((f"Speed-distance: {s.plan.label}, {train}", track_charts.speed_distance_chart(
             traj, train, folder / f"speed_{s.plan.label}.png", stations=stations),
             "speed and the permitted (supervision) speed"))
     return out

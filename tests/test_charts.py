@@ -16,7 +16,7 @@ from matplotlib.collections import PolyCollection
 from matplotlib.figure import Figure
 from matplotlib.patches import Rectangle
 
-from capacity import charts
+from capacity import charts, track_charts
 from capacity.blocking import blocking_stairs
 from capacity.headway import Probe
 from capacity.runspec import SchemePlan
@@ -197,19 +197,19 @@ def test_min_headway_rejects_unknown_baseline() -> None:
 def test_marey_fixed_block_stairs(tmp_path: Path) -> None:
     """Three trains: three front lines and one rectangle per blocking-time step."""
     trajectories, blocks = trajectories_table(), {"up": BLOCKS_M}
-    fig = charts.marey_figure(trajectories, blocks, stations_table(), 0.0, 600.0, "up")
+    fig = track_charts.marey_figure(trajectories, blocks, stations_table(), 0.0, 600.0, "up")
     assert labelled_lines(fig, "train") == ["train up0", "train up1", "train up2"]
     stairs = blocking_stairs(trajectories, blocks)
     rectangles = [p for p in fig.axes[0].patches if isinstance(p, Rectangle)]
     assert len(rectangles) == len(stairs) == 3 * (len(BLOCKS_M) - 1)
-    assert_png(charts.marey_chart(trajectories, blocks, stations_table(), 0.0, 600.0, "up",
-                                  tmp_path / "marey.png"))
+    assert_png(track_charts.marey_chart(trajectories, blocks, stations_table(), 0.0, 600.0, "up",
+                                        tmp_path / "marey.png"))
 
 
 def test_marey_window_clips_stairs() -> None:
     """Only the blocking times overlapping the window are drawn, cut at its edges."""
     trajectories, blocks = trajectories_table(), {"up": BLOCKS_M}
-    fig = charts.marey_figure(trajectories, blocks, stations_table(), 100.0, 200.0, "up")
+    fig = track_charts.marey_figure(trajectories, blocks, stations_table(), 100.0, 200.0, "up")
     stairs = blocking_stairs(trajectories, blocks)
     overlapping = stairs[(stairs["end_s"] > 100.0) & (stairs["start_s"] < 200.0)]
     rectangles = [p for p in fig.axes[0].patches if isinstance(p, Rectangle)]
@@ -221,30 +221,31 @@ def test_marey_window_clips_stairs() -> None:
 def test_marey_moving_block_envelopes(tmp_path: Path) -> None:
     """Moving block: one occupied band per train, no stairs."""
     trajectories = trajectories_table()
-    fig = charts.marey_figure(trajectories, {"up": None}, stations_table(), 0.0, 600.0, "up",
-                              service_decel_mps2=SERVICE_MPS2)
+    fig = track_charts.marey_figure(trajectories, {"up": None}, stations_table(), 0.0, 600.0,
+                                    "up", service_decel_mps2=SERVICE_MPS2)
     bands = [c for c in fig.axes[0].collections if isinstance(c, PolyCollection)]
     assert len(bands) == 3
     assert not [p for p in fig.axes[0].patches if isinstance(p, Rectangle)]
     with pytest.raises(ValueError, match="service_decel_mps2"):
-        charts.marey_figure(trajectories, None, stations_table(), 0.0, 600.0, "up")
-    assert_png(charts.marey_chart(trajectories, None, stations_table(), 0.0, 600.0, "up",
-                                  tmp_path / "marey-mb.png", service_decel_mps2=SERVICE_MPS2))
+        track_charts.marey_figure(trajectories, None, stations_table(), 0.0, 600.0, "up")
+    assert_png(track_charts.marey_chart(trajectories, None, stations_table(), 0.0, 600.0, "up",
+                                        tmp_path / "marey-mb.png",
+                                        service_decel_mps2=SERVICE_MPS2))
 
 
 def test_speed_distance_profile(tmp_path: Path) -> None:
     """Speed and permitted speed in km/h, mph on the right, a mark per station."""
     trajectories = trajectories_table()
-    fig = charts.speed_distance_figure(trajectories, "up1", stations=stations_table())
+    fig = track_charts.speed_distance_figure(trajectories, "up1", stations=stations_table())
     ax = fig.axes[0]
     assert labelled_lines(fig) == ["speed", "permitted speed (supervision curve)"]
     assert np.max(np.asarray(ax.get_lines()[0].get_ydata())) == pytest.approx(SPEED_MPS * 3.6)
     stations = [line for line in ax.get_lines() if line.get_label() == "_station"]
     assert len(stations) == len(LINE_STATIONS_M)
     with pytest.raises(ValueError, match="no trajectory"):
-        charts.speed_distance_figure(trajectories, "nobody")
-    assert_png(charts.speed_distance_chart(trajectories, "up1", tmp_path / "speed.png",
-                                           stations=stations_table()))
+        track_charts.speed_distance_figure(trajectories, "nobody")
+    assert_png(track_charts.speed_distance_chart(trajectories, "up1", tmp_path / "speed.png",
+                                                 stations=stations_table()))
 
 
 def test_sbd_vs_speed_labels_the_distance(tmp_path: Path) -> None:

@@ -25,7 +25,7 @@ from test_charts import (
     trajectories_table,
 )
 
-from capacity import charts
+from capacity import charts, track_charts
 from capacity.blocking import blocking_stairs
 from capacity.html_report import (
     ReportData,
@@ -50,10 +50,10 @@ def six_charts(folder: Path) -> tuple[tuple[str, bytes | str, str], ...]:
          "Run time vs headway"),
         (charts.min_headway_chart(summary, SCHEMES[0], folder / "headway.png"),
          "Minimum headway"),
-        (charts.marey_chart(trajectories, {"up": BLOCKS_M}, stations_table(), 0.0, 600.0, "up",
-                            folder / "marey.png"), "Time-distance diagram"),
-        (charts.speed_distance_chart(trajectories, "up1", folder / "speed.png",
-                                     stations=stations_table()), "Speed-distance profile"),
+        (track_charts.marey_chart(trajectories, {"up": BLOCKS_M}, stations_table(), 0.0, 600.0,
+                                  "up", folder / "marey.png"), "Time-distance diagram"),
+        (track_charts.speed_distance_chart(trajectories, "up1", folder / "speed.png",
+                                           stations=stations_table()), "Speed-distance profile"),
         (charts.sbd_vs_speed_chart(sbd_curves_table(), folder / "sbd.svg"), "SBD vs speed"),
     ]
     return tuple(chart_from_file(path, title, f"caption of {title}") for path, title in paths)

@@ -12,18 +12,15 @@ from capacity.errors import StudyError
 from capacity.stock import BUILT_IN_STOCK, RollingStock, lrv
 from capacity.study import (
     QUICKSTART,
-    STOCK_FIELDS,
     FixedBlockConfig,
     MovingBlockAdhesionConfig,
     MovingBlockConfig,
     MovingBlockStatisticalConfig,
-    StockConfig,
-    StockName,
     Study,
     load_study,
     scheme_label,
-    stock_from_config,
 )
+from capacity.study_stock import STOCK_FIELDS, StockConfig, StockName, stock_from_config
 
 ONE_SCHEME = '[[schemes]]\ntype = "fixed-block"\n'
 
