@@ -12,8 +12,9 @@ table              one row per
 ``trajectories``   train x step of the report runs (the minimum headway of each scheme)
 =================  =============================================================================
 
-Every table carries the sweep point's axis values as columns (``point`` is its label).
-``capacity results OUT`` reads ``summary.parquet`` back and prints it again.
+``summary`` and ``sweep`` carry the sweep point's axis values as columns and its label
+(``point``); the per-run tables carry ``run`` (the run's key), ``point``, ``scheme``,
+``purpose`` and ``headway_s``.  ``capacity results OUT`` reads ``summary.parquet`` back.
 """
 
 from __future__ import annotations
@@ -23,7 +24,6 @@ import tempfile
 from collections.abc import Callable
 from dataclasses import asdict
 from pathlib import Path
-from typing import Final
 
 import pandas as pd
 
@@ -31,10 +31,6 @@ from capacity.engine import StudyResult
 from capacity.records import RunRecords
 from capacity.report import summary_frame, sweep_frame
 from capacity.study_axes import SweepPoint
-
-TABLES: Final = ("summary", "sweep", "runs", "passages", "run_times", "approaches",
-                 "trajectories")
-
 
 def _point_columns(point: SweepPoint) -> dict[str, object]:
     return {"point": point.label, **point.key}
