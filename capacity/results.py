@@ -32,6 +32,7 @@ from capacity.records import RunRecords
 from capacity.report import summary_frame, sweep_frame
 from capacity.study_axes import SweepPoint
 
+
 def _point_columns(point: SweepPoint) -> dict[str, object]:
     return {"point": point.label, **point.key}
 
