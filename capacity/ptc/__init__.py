@@ -1,0 +1,1 @@
+"""Predictive braking enforcement algorithm (TTCI PBEA v3.3)."""
