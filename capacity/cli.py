@@ -1,10 +1,12 @@
-"""``capacity`` command line: run, validate, results (capacity studies) and sbd (SBD).
+"""``capacity`` command line: run, validate, results (capacity studies), sbd (SBD) and ptc.
 
 ``capacity run [STUDY] [--out DIR] [--jobs N | --dask ADDRESS] [--force]`` runs a study
 (capacity.study_run), resuming from the runs a previous invocation finished;
 ``capacity validate STUDY`` checks it without running; ``capacity results OUT`` prints a
 finished study's summary again; ``capacity sbd CONFIG.toml [--json] [--plot FILE.png]`` computes
-the statistical safe braking distance of Thurston ch. 5-7 (``capacity.sbd_config``).
+the statistical safe braking distance of Thurston ch. 5-7 (``capacity.sbd_config``);
+``capacity ptc CASE.toml [--json] [--plot FILE.png]`` predicts a freight train's PTC penalty and
+emergency braking and the enforcement decisions, TTCI PBEA v3.3 (``capacity.ptc.case``).
 
 Exit codes: 0 done; 1 a run failed (the others finish and are reported) or SUMO could not run;
 2 bad input (one line naming the file and the field, nothing written); 130 interrupted.
@@ -20,6 +22,9 @@ from pathlib import Path
 
 from capacity import study_run
 from capacity.errors import SafetyViolation, StudyError
+from capacity.ptc.case import load_ptc_case
+from capacity.ptc.report import evaluate_case, ptc_json, ptc_text
+from capacity.ptc.report import write_plot as write_ptc_plot
 from capacity.report import console_table
 from capacity.results import load_table
 from capacity.sbd_chart import check_chart_path
@@ -49,6 +54,11 @@ def _parser() -> argparse.ArgumentParser:
     sbd.add_argument("--json", action="store_true", help="print one JSON object")
     sbd.add_argument("--plot", type=Path, default=None, metavar="FILE.png",
                      help="write the probability-of-overrun chart (Figure 27)")
+    ptc = sub.add_parser("ptc", help="PTC braking enforcement prediction (TTCI PBEA v3.3)")
+    ptc.add_argument("case", type=Path, help="CASE.toml (see README)")
+    ptc.add_argument("--json", action="store_true", help="print one JSON object")
+    ptc.add_argument("--plot", type=Path, default=None, metavar="FILE.png",
+                     help="write the speed-distance chart of the predicted profiles")
     return parser
 
 
@@ -148,7 +158,30 @@ def _sbd_command(args: argparse.Namespace) -> int:
     return _sbd(args.config, args.json, args.plot)
 
 
-_COMMANDS = {"run": _run, "validate": _validate, "results": _results, "sbd": _sbd_command}
+def _ptc(args: argparse.Namespace) -> int:
+    """``capacity ptc``: check CASE and --plot first, then predict and report."""
+    path: Path = args.case
+    case = load_ptc_case(path)
+    if args.plot is not None:
+        try:
+            check_chart_path(args.plot)
+        except ValueError as exc:
+            raise StudyError(str(path), "--plot", str(exc)) from None
+    try:
+        prediction = evaluate_case(case)
+    except ValueError as exc:  # the physics refused an input the CASE checks let through
+        raise StudyError(str(path), "", str(exc)) from None
+    if args.plot is not None:
+        write_ptc_plot(path, args.plot, case, prediction)
+    if args.json:
+        print(json.dumps(ptc_json(path, case, prediction), indent=2))
+    else:
+        print(ptc_text(path, case, prediction))
+    return 0
+
+
+_COMMANDS = {"run": _run, "validate": _validate, "results": _results, "sbd": _sbd_command,
+             "ptc": _ptc}
 
 
 if __name__ == "__main__":
