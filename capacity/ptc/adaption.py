@@ -19,9 +19,10 @@ from dataclasses import dataclass, replace
 from enum import Enum
 from typing import Final
 
+from capacity.ptc.consist import TrainType, t_apply_s
 from capacity.ptc.dynamic_brake import ACCEL_AVG_WINDOW, averaged_acceleration
 from capacity.ptc.lsfilter import LeastSquaresLine, index_times, least_squares_line
-from capacity.ptc.offset import TRAIN_TYPES, TrainTypeName
+from capacity.ptc.offset import TrainTypeName
 from capacity.units import mph_to_mps, pa_to_psi
 
 # --- F3.7 -----------------------------------------------------------------------------------
@@ -33,13 +34,6 @@ SLOPE_GAIN: Final = 1.1  # F3.7 Slope_FINAL for p_N >= ARP_EQU
 SLOPE_OFFSET_PSI_S: Final = 0.0933  # F3.7 Slope_FINAL for p_N >= ARP_EQU
 T_APPLY_EXTRA_S: Final = 1.0  # F3.7: "+ t_INIT + 1"
 PROPAGATION_TIMEOUT_S: Final = 300.0  # implementation choice for F3.7's suggested timeout
-#: F3.1.1 / F3.7 T_APPLY,EST = a*L^2 + b*L + c (L in ft); unit aluminum coal uses Unit.
-T_APPLY_COEFFS: Final[dict[str, tuple[float, float, float]]] = {
-    "unit": (2.56e-7, 1.179e-2, 13.0),
-    "unit_aluminum_coal": (2.56e-7, 1.179e-2, 13.0),
-    "manifest": (8.01e-7, 8.4792e-3, 15.6),
-    "intermodal": (1.331e-7, 6.871e-3, 16.66),
-}
 # --- F3.8 -----------------------------------------------------------------------------------
 BPP_RED_MIN_PSI: Final = 10.0  # F3.8 criterion
 V_MIN_MPS: Final = mph_to_mps(10.0)  # F3.8 criterion, 10 mph
@@ -57,12 +51,9 @@ def t_apply_est_s(train_type: TrainTypeName, length_ft: float) -> float:
     >>> round(t_apply_est_s("unit", 6000.0), 9)
     92.956
     """
-    if train_type not in TRAIN_TYPES:
-        raise ValueError(f"train_type must be one of {TRAIN_TYPES}, got {train_type!r}")
     if not (math.isfinite(length_ft) and length_ft >= 0.0):
         raise ValueError(f"length_ft must be finite and >= 0, got {length_ft}")
-    a, b, c = T_APPLY_COEFFS[train_type]
-    return a * length_ft**2 + b * length_ft + c
+    return t_apply_s(TrainType.from_key(train_type), length_ft)
 
 
 def t_apply_dp_s(

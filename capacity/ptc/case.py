@@ -52,12 +52,6 @@ NonNegativeFloat = Annotated[float, Field(strict=True, ge=0, allow_inf_nan=False
 Count = Annotated[StrictInt, Field(ge=0)]
 Bpp = Annotated[float, Field(strict=True, gt=0, le=MAX_BPP_PSI, allow_inf_nan=False)]
 
-_TRAIN_TYPES: Final = {
-    "unit": TrainType.UNIT,
-    "unit_aluminum_coal": TrainType.UNIT_ALUMINUM_COAL,
-    "manifest": TrainType.MANIFEST,
-    "intermodal": TrainType.INTERMODAL,
-}
 _POWER: Final = {"head_end": PowerConfiguration.HEAD_END,
                  "distributed": PowerConfiguration.DISTRIBUTED}
 
@@ -230,7 +224,7 @@ def _consist(path: Path, c: ConsistConfig) -> Consist:
     """The F3.1.1 consist; its own checks (positions, lengths, car counts) name [consist]."""
     locos = tuple(_locomotive(path, i, loco) for i, loco in enumerate(c.locomotives))
     try:
-        return Consist(_TRAIN_TYPES[c.train_type], locos, c.trailing_weight_tons,
+        return Consist(TrainType.from_key(c.train_type), locos, c.trailing_weight_tons,
                        c.trailing_axles, c.length_ft, c.loaded_cars, c.empty_cars,
                        c.inoperative_brake_cars, c.brake_shoe_force_lbf)
     except ValueError as exc:

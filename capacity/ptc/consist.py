@@ -55,6 +55,24 @@ class TrainType(Enum):
     MANIFEST = "manifest freight"
     INTERMODAL = "intermodal freight"
 
+    @property
+    def key(self) -> str:
+        """The type as files and the offset regressions name it: "unit", "manifest", ...
+
+        >>> TrainType.UNIT_ALUMINUM_COAL.key
+        'unit_aluminum_coal'
+        """
+        return self.name.lower()
+
+    @classmethod
+    def from_key(cls, key: str) -> TrainType:
+        """The type of a key (ValueError for an unknown one)."""
+        try:
+            return cls[key.upper()]
+        except KeyError:
+            keys = ", ".join(t.key for t in cls)
+            raise ValueError(f"unknown train type {key!r}; one of {keys}") from None
+
 
 class LocomotiveStatus(Enum):
     """Locomotive status, TTCI PBEA v3.3 F3.1.1."""
@@ -295,8 +313,7 @@ class Consist:
         >>> round(_unit(100, 0, 14300.0, 400, length_ft=7000.0).t_apply, 3)
         108.074
         """
-        a2, a1, a0 = _T_APPLY_COEFFS[self.train_type]
-        return a2 * self.l_travel**2 + a1 * self.l_travel + a0
+        return t_apply_s(self.train_type, self.l_travel)
 
     # --- SI at the edge ---
     @property
@@ -321,3 +338,16 @@ def _unit(
     """A unit train behind two 200-ton locomotives at the head (doctest fixture)."""
     locos = tuple(Locomotive(i, 200.0, LocomotiveStatus.RUN, 73.0, 6) for i in (1, 2))
     return Consist(TrainType.UNIT, locos, tons, axles, length_ft, loaded, empty, iob)
+
+
+def t_apply_s(train_type: TrainType, l_travel_ft: float) -> float:
+    """T_APPLY (s) = a2 * L^2 + a1 * L + a0 for a brake-pipe travel L in ft, F3.1.1 (and F3.7's
+    T_APPLY,EST); unit aluminum coal trains use the unit coefficients.
+
+    >>> round(t_apply_s(TrainType.UNIT, 6000.0), 3)   # 9.216 + 70.74 + 13
+    92.956
+    """
+    if not (math.isfinite(l_travel_ft) and l_travel_ft >= 0.0):
+        raise ValueError(f"l_travel_ft must be finite and >= 0, got {l_travel_ft}")
+    a2, a1, a0 = _T_APPLY_COEFFS[train_type]
+    return a2 * l_travel_ft**2 + a1 * l_travel_ft + a0

@@ -142,7 +142,7 @@ class Prediction:
 
 def offset_consist(consist: Consist, *, loaded: bool, power: PowerConfiguration) -> OffsetConsist:
     """The F3.10 inputs of a consist: W_CARS in tons, L_TRAIN, n_TOTAL, N_LOAD, N_EMPTY."""
-    name = cast(TrainTypeName, consist.train_type.name.lower())  # OffsetConsist validates it
+    name = cast(TrainTypeName, consist.train_type.key)  # OffsetConsist validates it
     return OffsetConsist(name, loaded, power, consist.trailing_weight_tons, consist.length_ft,
                          consist.n_axles_total, consist.loaded_cars, consist.empty_cars)
 

@@ -4,9 +4,8 @@ The F3.10 regressions are fitted in US units (v in mph, g in percent, W_CARS in 
 L_TRAIN in feet, TO in feet), so :func:`target_offset_ft` keeps those units inside and
 :func:`target_offset_m` converts at its edges (STYLE.md section 2).
 
-The train type is a plain string literal, :data:`TrainTypeName`, so this module does not depend
-on ``capacity.ptc.consist``; it is to be unified with ``consist.TrainType`` (whose members
-``UNIT``, ``UNIT_ALUMINUM_COAL``, ``MANIFEST``, ``INTERMODAL`` map one to one onto the literals).
+The train type is named by its key, :data:`TrainTypeName` ("unit", "manifest", ...): the
+``key`` of ``capacity.ptc.consist.TrainType`` (``TrainType.from_key`` goes back).
 """
 
 from __future__ import annotations
@@ -19,7 +18,7 @@ from typing import Final, Literal, get_args
 
 from capacity.units import ft_to_m, kg_to_tons, m_to_ft, mps_to_mph
 
-#: F3.1.1 train types; to be unified with ``capacity.ptc.consist.TrainType``.
+#: F3.1.1 train types by key (``capacity.ptc.consist.TrainType.key``).
 TrainTypeName = Literal["unit", "unit_aluminum_coal", "manifest", "intermodal"]
 TRAIN_TYPES: Final[tuple[str, ...]] = get_args(TrainTypeName)
 
