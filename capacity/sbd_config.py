@@ -14,7 +14,6 @@ anything a user can get wrong, including the library's own ``ValueError``.
 from __future__ import annotations
 
 import math
-import tomllib
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -42,6 +41,7 @@ from capacity.ieee1698 import Ieee1698Parameters
 from capacity.safety import Operations, SafetyTarget, safety_target
 from capacity.statistical import AdhesionBraking, Factor, StatisticalSbdModel
 from capacity.study import described_error
+from capacity.toml_input import read_toml
 from capacity.units import ft_to_m, mph_to_mps, mphps_to_mps2
 
 #: §3.2: "a maximum authorized speed of 50 mph" for the LRT example.
@@ -232,7 +232,7 @@ class SbdStudy:
 
 def load_sbd_study(path: Path) -> SbdStudy:
     """Read and validate a CONFIG file; any problem becomes one StudyError."""
-    config = _validated(path, _read_toml(path))
+    config = _validated(path, read_toml(path, "config"))
     base = _base_parameters(path, config.parts)
     target, safety = _target(path, config.safety)
     keyed = _factors(path, config, base, target)
@@ -251,17 +251,6 @@ def load_sbd_study(path: Path) -> SbdStudy:
         factor_keys=tuple((f.name, key) for key, f in keyed),
         description=config.description,
     )
-
-
-def _read_toml(path: Path) -> dict[str, Any]:
-    if not path.is_file():
-        raise StudyError(str(path), "", "config file not found")
-    try:
-        return tomllib.loads(path.read_text(encoding="utf-8"))
-    except tomllib.TOMLDecodeError as exc:
-        raise StudyError(str(path), "", f"malformed TOML: {exc}") from None
-    except (OSError, UnicodeDecodeError) as exc:
-        raise StudyError(str(path), "", f"cannot read: {exc}") from None
 
 
 def _validated(path: Path, raw: dict[str, Any]) -> SbdFile:

@@ -13,7 +13,6 @@ anything a user can get wrong, including every point of ``[sweep] axes``
 from __future__ import annotations
 
 import dataclasses
-import tomllib
 from collections.abc import Mapping
 from pathlib import Path
 from typing import Annotated, Any, Literal
@@ -41,6 +40,7 @@ from capacity.study_fields import (
     StrictModel,
 )
 from capacity.study_stock import SbdConfig, StockConfig, stock_from_config
+from capacity.toml_input import read_toml
 from networks.user import load_user_line
 
 QUICKSTART = Path(__file__).resolve().parent.parent / "studies" / "quickstart.toml"
@@ -319,14 +319,7 @@ def described_error(err: ErrorDetails) -> tuple[str, str]:
 
 def load_study(path: Path) -> Study:
     """Read and validate a study file; any problem becomes one StudyError."""
-    if not path.is_file():
-        raise StudyError(str(path), "", "study file not found")
-    try:
-        raw = tomllib.loads(path.read_text(encoding="utf-8"))
-    except tomllib.TOMLDecodeError as exc:
-        raise StudyError(str(path), "", f"malformed TOML: {exc}") from None
-    except (OSError, UnicodeDecodeError) as exc:
-        raise StudyError(str(path), "", f"cannot read: {exc}") from None
+    raw = read_toml(path, "study")
     try:
         study = Study.model_validate(raw)
     except ValidationError as exc:

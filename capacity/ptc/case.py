@@ -25,7 +25,6 @@ Choices where the spec leaves the input open (documented in README "PTC braking 
 from __future__ import annotations
 
 import math
-import tomllib
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Annotated, Any, Final, Literal
@@ -38,6 +37,7 @@ from capacity.ptc.consist import Consist, Locomotive, LocomotiveStatus, TrainTyp
 from capacity.ptc.offset import PowerConfiguration
 from capacity.ptc.track import CurvatureSection, PiecewiseProfile
 from capacity.study import described_error
+from capacity.toml_input import read_toml
 
 __all__ = ["PtcCase", "TargetSpec", "load_ptc_case"]
 
@@ -167,7 +167,7 @@ class PtcCase:
 
 def load_ptc_case(path: Path) -> PtcCase:
     """Read and validate a CASE file; any problem becomes one StudyError."""
-    config = _validated(path, _read_toml(path))
+    config = _validated(path, read_toml(path, "case"))
     consist = _consist(path, config.consist)
     profile = _profile(path, config.track)
     _check_targets(path, config.train, config.targets)
@@ -190,17 +190,6 @@ def load_ptc_case(path: Path) -> PtcCase:
         direction=t.direction, dt_s=t.dt_s, description=config.description,
         train_type_key=c.train_type,
     )
-
-
-def _read_toml(path: Path) -> dict[str, Any]:
-    if not path.is_file():
-        raise StudyError(str(path), "", "case file not found")
-    try:
-        return tomllib.loads(path.read_text(encoding="utf-8"))
-    except tomllib.TOMLDecodeError as exc:
-        raise StudyError(str(path), "", f"malformed TOML: {exc}") from None
-    except (OSError, UnicodeDecodeError) as exc:
-        raise StudyError(str(path), "", f"cannot read: {exc}") from None
 
 
 def _validated(path: Path, raw: dict[str, Any]) -> CaseFile:
