@@ -10,6 +10,7 @@ aspects, two blocks for 4 aspects (length SBD / max(N - 2, 1)).
 from __future__ import annotations
 
 import dataclasses
+import math
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Final
@@ -243,6 +244,13 @@ def _statistical_plan(
         rain_start_s=config.rain_start_s,
         target_probability=target,
     )
+
+
+def open_rail_mu(study: Study, plan: SchemePlan) -> float:
+    """True adhesion of rail without films in the plan's weather once any rain has set in."""
+    setup = adhesion_setup(study.adhesion, plan)
+    field = setup.field if setup is not None else AdhesionField()
+    return field.mu_at(-math.inf, math.inf)
 
 
 def adhesion_setup(config: AdhesionConfig | None, plan: SchemePlan) -> AdhesionSetup | None:

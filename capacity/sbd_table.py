@@ -130,10 +130,13 @@ class AdhesionTables:
 
     def for_mu(self, mu: float) -> SbdTable:
         """The table of the largest grid adhesion <= mu (the lowest one below the grid or NaN)."""
+        return self.tables[self.index_for_mu(mu)]
+
+    def index_for_mu(self, mu: float) -> int:
+        """Index of ``for_mu``'s table."""
         if math.isnan(mu):
-            return self.tables[0]
-        k = bisect.bisect_right(self.mu_grid, mu) - 1
-        return self.tables[max(k, 0)]
+            return 0
+        return max(bisect.bisect_right(self.mu_grid, mu) - 1, 0)
 
 
 def adhesion_tables(

@@ -34,8 +34,8 @@ from capacity.ieee1698 import SbdCurve
 from capacity.runspec import (
     MAX_SPEED_FACTOR,
     SchemePlan,
-    adhesion_setup,
     network_for,
+    open_rail_mu,
     sbd_of,
     stock_of,
 )
@@ -49,13 +49,19 @@ MOVING_BLOCK_SEGMENT_M: Final = 50.0
 
 
 @dataclass(frozen=True, slots=True)
-class _Scheme:
+class ReportScheme:
     plan: SchemePlan
     tracks: dict[str, TrackDatabase]
     trajectories: pd.DataFrame
 
 
-def _schemes(study: Study, point: SweepPoint, result: StudyResult) -> list[_Scheme]:
+def report_schemes(result: StudyResult) -> dict[str, list[ReportScheme]]:
+    """Every point's schemes with their networks' track databases and report-run trajectories,
+    by point label: built once, used by the occupancy and the charts."""
+    return {p.label: _schemes(p.study, p, result) for p in result.points}
+
+
+def _schemes(study: Study, point: SweepPoint, result: StudyResult) -> list[ReportScheme]:
     plans = [r.plan for p, r in result.results if p is point]
     out = []
     for plan in plans:
@@ -65,11 +71,11 @@ def _schemes(study: Study, point: SweepPoint, result: StudyResult) -> list[_Sche
         }
         key = result.report_runs.get((point.label, plan.label))
         frame = result.records[key].trajectory_frame() if key in result.records else pd.DataFrame()
-        out.append(_Scheme(plan, tracks, frame))
+        out.append(ReportScheme(plan, tracks, frame))
     return out
 
 
-def _blocks(scheme: _Scheme) -> dict[str, tuple[float, ...]] | None:
+def _blocks(scheme: ReportScheme) -> dict[str, tuple[float, ...]] | None:
     if scheme.plan.kind != "fixed-block":
         return None
     return {d: (*t.signal_positions_m, t.length_m) for d, t in scheme.tracks.items()}
@@ -91,8 +97,7 @@ def sbd_curves(study: Study, plans: Sequence[SchemePlan]) -> pd.DataFrame:
         if plan.sbd_table is not None:
             v, d = np.array(plan.sbd_table.speeds_mps), np.array(plan.sbd_table.distances_m)
         elif plan.adhesion_tables is not None:
-            setup = adhesion_setup(study.adhesion, plan)
-            mu = setup.field.mu_at(-math.inf, math.inf) if setup is not None else 0.2
+            mu = open_rail_mu(study, plan)
             table = plan.adhesion_tables.for_mu(mu)
             v, d = np.array(table.speeds_mps), np.array(table.distances_m)
             label = f"SBD at adhesion {mu:.3f}"
@@ -107,7 +112,7 @@ def sbd_curves(study: Study, plans: Sequence[SchemePlan]) -> pd.DataFrame:
     return pd.concat(frames, ignore_index=True)
 
 
-def occupancy_pct(study: Study, scheme: _Scheme, direction: str,
+def occupancy_pct(study: Study, scheme: ReportScheme, direction: str,
                   curve: pd.DataFrame | None = None) -> float:
     """UIC 406 occupancy of the critical line section, one direction, first hour, in %.
 
@@ -143,12 +148,13 @@ def occupancy_pct(study: Study, scheme: _Scheme, direction: str,
     )
 
 
-def with_occupancy(study: Study, result: StudyResult, summary: pd.DataFrame) -> pd.DataFrame:
+def with_occupancy(study: Study, result: StudyResult, summary: pd.DataFrame,
+                   by_point: dict[str, list[ReportScheme]]) -> pd.DataFrame:
     """The summary with ``occupancy_pct``: UIC 406, first direction, every sweep point."""
     direction = study.timetable.directions[0]
     values: dict[tuple[str, str], float] = {}
     for point in result.points:
-        schemes = _schemes(point.study, point, result)
+        schemes = by_point[point.label]
         curves = sbd_curves(point.study, [s.plan for s in schemes])
         for s in schemes:
             curve = curves[curves["scheme"] == s.plan.label]
@@ -160,11 +166,12 @@ def with_occupancy(study: Study, result: StudyResult, summary: pd.DataFrame) -> 
 
 
 def write_charts(study: Study, result: StudyResult, frames: dict[str, pd.DataFrame],
-                 folder: Path) -> list[tuple[str, Path, str]]:
+                 folder: Path, by_point: dict[str, list[ReportScheme]]
+                 ) -> list[tuple[str, Path, str]]:
     """Every chart of the study; (title, file, caption) in report order."""
     folder.mkdir(parents=True, exist_ok=True)
     point = result.points[0]
-    schemes = _schemes(study, point, result)
+    schemes = by_point[point.label]
     # schemes whose runs all failed have no headway to draw
     summary = frames["summary"][np.isfinite(frames["summary"]["min_headway_s"])]
     sweep = frames["sweep"][np.isfinite(frames["sweep"]["max_run_time_s"])]
@@ -192,7 +199,7 @@ def write_charts(study: Study, result: StudyResult, frames: dict[str, pd.DataFra
     return written
 
 
-def _track_charts(study: Study, schemes: list[_Scheme],
+def _track_charts(study: Study, schemes: list[ReportScheme],
                   folder: Path) -> list[tuple[str, Path, str]]:
     direction = study.timetable.directions[0]
     decel = stock_of(study).service_decel_mps2

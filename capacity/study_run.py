@@ -30,7 +30,7 @@ from capacity.runspec import SchemePlan, corridor_of, network_for, sbd_of
 from capacity.runstore import RunStore
 from capacity.study import FixedBlockConfig, Study
 from capacity.study_axes import sweep_points
-from capacity.study_outputs import with_occupancy, write_charts, write_html
+from capacity.study_outputs import report_schemes, with_occupancy, write_charts, write_html
 from capacity.sweep import plans_of
 from networks.build import BuiltNetwork, sumo_version
 from networks.trackdb import track_database
@@ -116,7 +116,8 @@ def run(path: Path, study: Study, out_dir: Path, executor: Executor, force: bool
     finally:
         executor.shutdown()
     frames = tables(result)
-    frames["summary"] = with_occupancy(study, result, frames["summary"])
+    by_point = report_schemes(result)
+    frames["summary"] = with_occupancy(study, result, frames["summary"], by_point)
     frames["sbd_breakdown"] = sbd_frame(sbd_breakdown(study.network.mas_mps, sbd_of(study)))
     write_tables(out_dir, frames)
     chart_files = []
@@ -124,7 +125,7 @@ def run(path: Path, study: Study, out_dir: Path, executor: Executor, force: bool
     if headway_png is not None:
         chart_files.append(("Capacity per signalling scheme", headway_png,
                             "TPH per scheme, Appendix C diamonds; run time against headway"))
-    chart_files += write_charts(study, result, frames, out_dir / "charts")
+    chart_files += write_charts(study, result, frames, out_dir / "charts", by_point)
     wall_s = time.perf_counter() - started
     _write_json(out_dir / "metadata.json", _metadata(path, study, result, wall_s))
     seeds = tuple(sorted({p.seed for p in result.points}))

@@ -15,7 +15,7 @@ from capacity.records import RunRecords
 from capacity.runspec import (
     MOVING_BLOCK_KINDS,
     SchemePlan,
-    adhesion_setup,
+    open_rail_mu,
     sbd_of,
     scheme_plan,
     stock_of,
@@ -81,10 +81,8 @@ def separation_m(study: Study, plan: SchemePlan) -> float:
     mas_mps = study.network.mas_mps
     if plan.sbd_table is not None:
         return plan.sbd_table.distance_at_m(mas_mps)
-    setup = adhesion_setup(study.adhesion, plan)
-    if plan.adhesion_tables is not None and setup is not None:
-        mu = setup.field.mu_at(-math.inf, math.inf)
-        return plan.adhesion_tables.for_mu(mu).distance_at_m(mas_mps)
+    if plan.adhesion_tables is not None:
+        return plan.adhesion_tables.for_mu(open_rail_mu(study, plan)).distance_at_m(mas_mps)
     if plan.kind == "moving-block-worst-case":
         return float(sbd_distance_m(mas_mps, sbd_of(study)))
     return plan.block_length_m or _mean_block_m(plan)

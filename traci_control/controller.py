@@ -97,6 +97,9 @@ class Controller:
         self._rules = rules
         self._adhesion = adhesion
         self._adhesion_tables = adhesion_tables
+        # one supervision model per adhesion table, built once (looked up every step)
+        self._adhesion_models = [SbdSupervisionModel(t, rules.dt_s)
+                                 for t in (adhesion_tables.tables if adhesion_tables else ())]
         self.brake_limited_steps = 0
         self.trajectories: list[tuple[str, str, float, float, float, float, float, float]] | None
         self.trajectories = None  # a list when the run records them (record_trajectories)
@@ -278,7 +281,7 @@ class Controller:
         if self._adhesion_tables is None or self._adhesion is None:
             return self._authorities[train.train_type]
         mu = self._adhesion.sbd_mu(train.vehicle_id, train.direction, tail_m, ma_m)
-        return SbdSupervisionModel(self._adhesion_tables.for_mu(mu), self._rules.dt_s)
+        return self._adhesion_models[self._adhesion_tables.index_for_mu(mu)]
 
     def _track_approach(
         self,

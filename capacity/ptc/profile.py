@@ -223,9 +223,9 @@ class _Train:
         return (average_grade_pct(self.profile, head_ft, tail_ft),
                 average_curvature_deg_per_100ft(self.profile, head_ft, tail_ft))
 
-    def acceleration_ftps2(self, v_mph: float, head_ft: float, shoe_lbf: float) -> float:
+    def acceleration_ftps2(self, v_mph: float, grade: float, crv: float, shoe_lbf: float
+                           ) -> float:
         """a = sum F / m, m = W_TRAIN * 2000 / g slugs (F3.9), ft/s^2, + along the travel."""
-        grade, crv = self.grade_and_curvature(head_ft)
         force_lbf = net_force_lbf(self.consist, v_mph, grade, crv, shoe_lbf)
         if self.db_active:
             force_lbf += predicted_dynamic_brake_force_lbf(self.db_coeff, v_mph,
@@ -268,19 +268,20 @@ def _braking_profile(train: _Train, head_ft: float, v_mph: float, brake: AirBrak
     _check_inputs(head_ft, v_mph, dt_s, max_steps)
     f_b_nom, bpp_cur = train.consist.f_b_nom, brake.brake_pipe.bpp_front_psi
     shoe_lbf = airbrake.brake_shoe_force_lbf(f_b_nom, brake.bcp_psi)
-    grade = train.grade_and_curvature(head_ft)[0]
+    grade, crv = train.grade_and_curvature(head_ft)  # under the train, once per step
     point = ProfilePoint(0.0, head_ft, v_mph, brake.bcp_psi, grade)
     points = [point]
     for n in range(1, max_steps + 1):
         if point.v_mph == 0.0:
             break
-        a_ftps2 = train.acceleration_ftps2(point.v_mph, point.x_ft, shoe_lbf)
+        a_ftps2 = train.acceleration_ftps2(point.v_mph, grade, crv, shoe_lbf)
         point = advance(point, a_ftps2, dt_s, train.direction)
         bpp_t = max(bpp_cur - application.bpp_rate_psi_s * n * dt_s, 0.0)  # F3.9 / F3.11
         brake = airbrake.step(brake, bpp_t, None, dt_s, air)
         shoe_lbf = application.shoe_factor * airbrake.brake_shoe_force_lbf(f_b_nom, brake.bcp_psi)
         bcp = point.bcp_psi if point.v_mph == 0.0 else brake.bcp_psi
-        point = replace(point, bcp_psi=bcp, grade_pct=train.grade_and_curvature(point.x_ft)[0])
+        grade, crv = train.grade_and_curvature(point.x_ft)
+        point = replace(point, bcp_psi=bcp, grade_pct=grade)
         points.append(point)
     return BrakingProfile(tuple(points), train.direction)
 
