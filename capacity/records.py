@@ -76,6 +76,9 @@ class RunRecords:
     approaches: tuple[Approach, ...] = ()
     brake_limited_steps: int = 0  # steps above its curve while braking at the rail or brake limit
     observations: int = 0  # adhesion observations the trains' estimators took
+    ptc_enforcements: int = 0  # PTC penalty enforcements (TTCI PBEA v3.3 F3.2.6)
+    ptc_emergencies: int = 0  # PTC emergency enforcements (F3.2.7)
+    ptc_predictions: int = 0  # penalty predictions made (F3.2.6)
     # one row per train per step (TRAJECTORY_COLUMNS), recorded only when the run asks for it
     trajectories: tuple[tuple[str, str, float, float, float, float, float, float], ...] = ()
 

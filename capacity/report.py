@@ -14,7 +14,8 @@ from capacity.units import m_to_ft, mps_to_mph
 
 SUMMARY_COLUMNS = ("scheme", "kind", "aspects", "separation_m", "separation_ft",
                    "unimpeded_run_time_s", "min_headway_s", "tph", "tph_analytic", "status",
-                   "approaches", "overruns", "min_margin_m", "brake_limited_steps")
+                   "approaches", "overruns", "min_margin_m", "brake_limited_steps",
+                   "ptc_enforcements", "ptc_emergencies")
 
 
 def summary_frame(results: Sequence[SchemeResult]) -> pd.DataFrame:
@@ -34,6 +35,8 @@ def summary_frame(results: Sequence[SchemeResult]) -> pd.DataFrame:
         "overruns": r.safety.overruns,
         "min_margin_m": r.safety.min_margin_m,
         "brake_limited_steps": r.safety.brake_limited_steps,
+        "ptc_enforcements": r.safety.ptc_enforcements,
+        "ptc_emergencies": r.safety.ptc_emergencies,
     } for r in results]
     frame = pd.DataFrame(rows, columns=list(SUMMARY_COLUMNS))
     return frame.astype({"aspects": "Int64"})
@@ -63,22 +66,31 @@ def sbd_frame(breakdown: SbdBreakdown) -> pd.DataFrame:
 
 
 def console_table(summary: pd.DataFrame) -> str:
-    """The summary as the console shows it; one block of rows per sweep point."""
+    """The summary as the console shows it; one block of rows per sweep point.
+
+    A PTC freight study (any PTC enforcement, or a moving-block-ptc scheme) adds the
+    enforcement counts (a summary written before they existed has none).
+    """
+    ptc = {"ptc_enforcements", "ptc_emergencies"} <= set(summary.columns) and bool(
+        summary["ptc_enforcements"].sum() + summary["ptc_emergencies"].sum()
+        or (summary["kind"] == "moving-block-ptc").any())
     header = (f"{'scheme':<32} {'block / SBD':>16} {'min headway':>12} {'TPH':>7} "
-              f"{'TPH Appendix C':>15} {'overruns':>9} {'min margin':>11}")
+              f"{'TPH Appendix C':>15} {'overruns':>9} {'min margin':>11}"
+              + (f" {'PTC penalty':>12} {'emergency':>10}" if ptc else ""))
     lines = [header, "-" * len(header)]
     points = summary["point"].unique() if "point" in summary else [None]
     for point in points:
         rows = summary if point is None else summary[summary["point"] == point]
         if len(points) > 1:
             lines.append(f"{point}:")
-        lines.extend(_console_row(row) for row in rows.itertuples())
+        lines.extend(_console_row(row, ptc) for row in rows.itertuples())
     return "\n".join(lines)
 
 
-def _console_row(row: Any) -> str:
+def _console_row(row: Any, ptc: bool) -> str:
     what = "block" if row.kind == "fixed-block" else "SBD"
     return (f"{row.scheme:<32} {what:>5} {row.separation_m:7.0f} m "
             f"{row.min_headway_s:10.0f} s {row.tph:7.2f} {row.tph_analytic:15.2f} "
             f"{row.overruns:9d} {row.min_margin_m:9.1f} m"
+            + (f" {row.ptc_enforcements:12d} {row.ptc_emergencies:10d}" if ptc else "")
             + ("" if row.status == "ok" else f"  ({row.status})"))

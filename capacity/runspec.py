@@ -20,6 +20,9 @@ from capacity.adhesion_field import AdhesionField, AdhesionZone, ContaminantSens
 from capacity.adhesion_map import MapRules
 from capacity.errors import StudyError
 from capacity.ieee1698 import Ieee1698Parameters, sbd_distance_m
+from capacity.ptc.driving import PtcSetup
+from capacity.ptc.engineer import EngineerRules
+from capacity.ptc.perturbation import Spreads
 from capacity.sbd_config import load_sbd_study
 from capacity.sbd_table import AdhesionTables, SbdTable, adhesion_tables, statistical_table
 from capacity.stock import RollingStock
@@ -27,12 +30,15 @@ from capacity.study import (
     AnySchemeConfig,
     MovingBlockAdhesionConfig,
     MovingBlockConfig,
+    MovingBlockPtcConfig,
     MovingBlockStatisticalConfig,
     Study,
     scheme_label,
 )
 from capacity.study_adhesion import AdhesionConfig
+from capacity.study_ptc import PtcConfig
 from capacity.study_stock import stock_from_config
+from capacity.units import m_to_ft
 from networks.build import BuiltNetwork, build_network, default_corridor
 from networks.lrt import CorridorSpec
 from networks.user import UserLine, load_user_line, user_network
@@ -47,6 +53,7 @@ ESTIMATOR_PRIOR: Final = (0.15, 0.04, 0.03)
 
 MOVING_BLOCK_KINDS: Final = (
     "moving-block-worst-case",
+    "moving-block-ptc",
     "moving-block-statistical",
     "moving-block-adhesion",
 )
@@ -112,6 +119,7 @@ class RunSpec:
     # the train mix: train k of a direction is train_types[k % len]; () = ``stock`` alone
     train_types: tuple[RollingStock, ...] = ()
     train_sbds: tuple[Ieee1698Parameters, ...] = ()  # each type's worst-case SBD parameters
+    ptc: PtcSetup | None = None  # PTC freight operation ([ptc]): air brakes, engineer, PTC
 
     @property
     def mix(self) -> tuple[RollingStock, ...]:
@@ -200,7 +208,7 @@ def scheme_plan(
 ) -> SchemePlan:
     """Resolve a scheme's configuration; the moving-block SBD tables are computed here."""
     label = scheme_label(config)
-    if isinstance(config, MovingBlockConfig):
+    if isinstance(config, MovingBlockConfig | MovingBlockPtcConfig):
         return SchemePlan(config.type, label, margin_m=config.margin_m)
     if isinstance(config, MovingBlockStatisticalConfig | MovingBlockAdhesionConfig):
         return _statistical_plan(config, mas_mps * MAX_SPEED_FACTOR, step_length_s, stock)
@@ -271,6 +279,17 @@ def adhesion_setup(config: AdhesionConfig | None, plan: SchemePlan) -> AdhesionS
     )
 
 
+def ptc_setup(config: PtcConfig | None) -> PtcSetup | None:
+    """The run's PTC freight operation from the study's [ptc] (None without one)."""
+    if config is None:
+        return None
+    rules = EngineerRules(warning_s=config.warning_s, release_s=config.release_s,
+                          release_min_ft=m_to_ft(config.release_min_m),
+                          service_reduction_psi=config.service_reduction_psi)
+    return PtcSetup(rules, Spreads(**config.spreads.model_dump()), config.reaction_median_s,
+                    config.reaction_log_sd, config.far_cycle_s)
+
+
 def timetable_of(study: Study, headway_s: float | None = None) -> Timetable:
     t = study.timetable
     return Timetable(
@@ -319,4 +338,5 @@ def run_spec(
         train_types=study.train_types() if _has_types(study) else (),
         train_sbds=tuple(Ieee1698Parameters(**o) for o in study.train_sbd_overrides())
         if _has_types(study) else (),
+        ptc=ptc_setup(study.ptc),
     )

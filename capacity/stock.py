@@ -89,6 +89,7 @@ class RollingStock:
     service_decel_mps2: float
     emergency_decel_mps2: float
     mass_kg: float
+    freight: FreightConsist | None = None  # the PBEA F3.1.1 consist of a freight train
 
     def __post_init__(self) -> None:
         for field in ("length_m", "max_accel_mps2", "service_decel_mps2", "mass_kg"):
@@ -242,6 +243,7 @@ def freight_stock(name: str, consist: FreightConsist) -> RollingStock:
         service_decel_mps2=brake_decel_mps2(consist, BCP_CONTROL_PSI),
         emergency_decel_mps2=brake_decel_mps2(consist, emergency_bcp_psi),
         mass_kg=consist.train_tons * KG_PER_TON,
+        freight=consist,
     )
 
 

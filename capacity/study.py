@@ -39,6 +39,7 @@ from capacity.study_fields import (
     PositiveSpeed,
     StrictModel,
 )
+from capacity.study_ptc import PtcConfig
 from capacity.study_stock import SbdConfig, StockConfig, stock_from_config
 from capacity.toml_input import read_toml
 from networks.user import load_user_line
@@ -154,17 +155,30 @@ class MovingBlockAdhesionConfig(StrictModel):
     rain_start_s: NonNegativeSeconds | None = None  # overrides [adhesion] rain_start_s
 
 
+class MovingBlockPtcConfig(StrictModel):
+    """Moving block for PTC freight ([ptc]): the MA is the tail of the train ahead less the
+    margin, and each train's PTC penalty prediction plus target offset is its braking model."""
+
+    type: Literal["moving-block-ptc"]
+    label: str | None = None
+    margin_m: NonNegativeMetres = 0.0
+
+
 SCHEME_TYPES = (
     "fixed-block",
     "moving-block-worst-case",
     "moving-block-statistical",
     "moving-block-adhesion",
+    "moving-block-ptc",
 )
+#: The schemes a study with [ptc] may run (the others are on-board SBD models).
+PTC_SCHEME_TYPES = ("fixed-block", "moving-block-ptc")
 AnySchemeConfig = (
     FixedBlockConfig
     | MovingBlockConfig
     | MovingBlockStatisticalConfig
     | MovingBlockAdhesionConfig
+    | MovingBlockPtcConfig
 )
 SchemeConfig = Annotated[AnySchemeConfig, Field(discriminator="type")]
 
@@ -240,6 +254,7 @@ class Study(StrictModel):
     timetable: TimetableConfig = TimetableConfig()
     schemes: Annotated[tuple[SchemeConfig, ...], Field(min_length=1)]
     adhesion: AdhesionConfig | None = None
+    ptc: PtcConfig | None = None
     sweep: SweepConfig = SweepConfig()
     simulation: SimulationConfig = SimulationConfig()
     outputs: OutputConfig = OutputConfig()
@@ -257,6 +272,28 @@ class Study(StrictModel):
             if name != "rolling_stock" and name not in self.stocks and name not in BUILT_IN_STOCK:
                 raise ValueError(f"timetable.mix[{i}]: unknown train {name!r}; use "
                                  "'rolling_stock', a [stocks] key or a library train")
+        return self
+
+    @model_validator(mode="after")
+    def _ptc_consistent(self) -> Study:
+        for i, scheme in enumerate(self.schemes):
+            if (scheme.type == "moving-block-ptc") and self.ptc is None:
+                raise ValueError(f"schemes[{i}]: moving-block-ptc needs a [ptc] table")
+            if self.ptc is not None and scheme.type not in PTC_SCHEME_TYPES:
+                raise ValueError(f"schemes[{i}]: a study with [ptc] runs "
+                                 f"{' or '.join(PTC_SCHEME_TYPES)}, not {scheme.type}")
+        if self.ptc is None:
+            return self
+        if self.adhesion is not None:
+            raise ValueError("[ptc] and [adhesion] cannot be combined")
+        if self.timetable.stop_at_stations:
+            raise ValueError("[ptc]: freight trains run through; set timetable."
+                             "stop_at_stations = false")
+        for name, stock in zip(self._train_names or ("rolling_stock",), self.train_types(),
+                               strict=True):
+            if stock.freight is None:
+                raise ValueError(f"[ptc]: train {name!r} ({stock.name}) is not a freight train "
+                                 "of the library")
         return self
 
     def train_configs(self) -> tuple[StockConfig, ...]:

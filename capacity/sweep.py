@@ -11,6 +11,7 @@ from dataclasses import dataclass
 from capacity.analytic import appendix_c_tph
 from capacity.headway import Probe
 from capacity.ieee1698 import sbd_distance_m
+from capacity.ptc.driving import penalty_separation_m
 from capacity.records import RunRecords
 from capacity.runspec import (
     MOVING_BLOCK_KINDS,
@@ -31,12 +32,16 @@ class SafetyTally:
     overruns: int = 0
     min_margin_m: float = math.inf
     brake_limited_steps: int = 0
+    ptc_enforcements: int = 0  # PTC penalty enforcements (freight runs, TTCI PBEA F3.2.6)
+    ptc_emergencies: int = 0  # PTC emergency enforcements (F3.2.7)
 
     def add(self, records: RunRecords) -> None:
         self.approaches += len(records.approaches)
         self.overruns += records.overruns
         self.min_margin_m = min(self.min_margin_m, records.min_margin_m)
         self.brake_limited_steps += records.brake_limited_steps
+        self.ptc_enforcements += records.ptc_enforcements
+        self.ptc_emergencies += records.ptc_emergencies
 
 
 @dataclass(frozen=True, slots=True)
@@ -85,6 +90,8 @@ def separation_m(study: Study, plan: SchemePlan) -> float:
         return plan.adhesion_tables.for_mu(open_rail_mu(study, plan)).distance_at_m(mas_mps)
     if plan.kind == "moving-block-worst-case":
         return float(sbd_distance_m(mas_mps, sbd_of(study)))
+    if plan.kind == "moving-block-ptc":
+        return max(penalty_separation_m(s, mas_mps) for s in study.train_types())
     return plan.block_length_m or _mean_block_m(plan)
 
 

@@ -11,13 +11,25 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
+from capacity.ptc.adaption import EfficiencyOutcome
 from capacity.ptc.case import PtcCase, load_ptc_case
+from capacity.ptc.learning import (
+    DEFAULT_PLAN,
+    EotModel,
+    Learned,
+    LearningPlan,
+    PropagationResult,
+    balancing_grade_pct,
+    learn,
+)
 from capacity.ptc.profile import FTPS_PER_MPH, penalty_profile
 from capacity.ptc.validation import (
     PERCENTILES,
     TRUNCATE_SIGMA,
     Perturbation,
     Spreads,
+    adapted_case,
+    adapted_trial,
     draw_perturbation,
     run_trials,
     summary,
@@ -166,3 +178,127 @@ def test_a_stopped_train_stays_where_it_is() -> None:
     case = CASES["unit"]
     assert true_penalty_stop_ft(case.consist, uniform_grade_track(-1.0), 123.0, 0.0,
                                 case.brake, case.air, Perturbation()) == 123.0
+
+
+# --- learning phase and adapted trials (F3.7, F3.8) -------------------------------------------
+EOT_TYPES = ("unit", "unit_aluminum_coal", "intermodal")  # manifest.toml has no EOT reading
+
+
+@pytest.mark.parametrize("name", TYPES)
+def test_learning_recovers_a_weak_brake(name: str) -> None:
+    """brake_force 0.9: the accepted F3.8 F_B,NOM is 0.9 x nominal within 2 % (F3.8)."""
+    case = CASES[name]
+    learned = learn(case, Perturbation(brake_force=0.9))
+    assert learned.efficiency is EfficiencyOutcome.ACCEPTED
+    assert learned.f_b_nom_lbf == pytest.approx(0.9 * case.consist.f_b_nom, rel=0.02)
+
+
+@pytest.mark.parametrize("name", EOT_TYPES)
+@pytest.mark.parametrize("factor", [0.8, 1.2])
+def test_learning_measures_the_true_propagation_time(name: str, factor: float) -> None:
+    """t_apply factor 0.8 / 1.2: the F3.7 T_APPLY is factor x nominal within 1 % (1 Hz
+    sampling of the EOT model; DP-converted for the aluminium coal train)."""
+    case = CASES[name]
+    learned = learn(case, Perturbation(t_apply=factor))
+    assert learned.propagation is PropagationResult.ADAPTED and learned.accepted
+    assert learned.t_apply_s == pytest.approx(factor * case.air.t_apply_s, rel=0.01)
+
+
+def test_no_eot_no_propagation_adaption() -> None:
+    """manifest.toml has no EOT reading: F3.7 cannot run, F3.8 still does."""
+    learned = learn(CASES["manifest"], Perturbation(t_apply=1.2))
+    assert learned.propagation is PropagationResult.NO_EOT and learned.t_apply_s is None
+    assert learned.f_b_nom_lbf is not None and not learned.accepted
+
+
+@pytest.mark.parametrize("name", TYPES)
+def test_nominal_train_learns_the_nominal_values(name: str) -> None:
+    """Unperturbed true train: adapted T_APPLY within 0.5 %, F_B,NOM within 1 % of nominal,
+    and the trial's stop moves by less than 1 % of the stopping distance."""
+    case, pert = CASES[name], Perturbation()
+    learned = learn(case, pert)
+    if learned.t_apply_s is not None:
+        assert learned.t_apply_s == pytest.approx(case.air.t_apply_s, rel=0.005)
+    assert learned.f_b_nom_lbf == pytest.approx(case.consist.f_b_nom, rel=0.01)
+    plain = trial(case, 40.0, 0.3, pert)
+    adapted, columns = adapted_trial(case, 40.0, 0.3, pert)
+    assert adapted.short_ft == pytest.approx(plain.short_ft, abs=0.01 * plain.stop_ft)
+    assert columns["f_b_nom_ratio"] == pytest.approx(1.0, abs=0.01)
+
+
+def test_adaption_rescues_a_weak_slow_train() -> None:
+    """brake_force 0.8, t_apply 1.2: overruns with the nominal values, stops short adapted."""
+    case, pert = CASES["unit"], Perturbation(brake_force=0.8, t_apply=1.2)
+    assert trial(case, 50.0, -0.5, pert).short_ft < 0.0
+    adapted, columns = adapted_trial(case, 50.0, -0.5, pert)
+    assert adapted.short_ft > 0.0 and columns["adaption_accepted"]
+    assert columns["f_b_nom_ratio"] == pytest.approx(0.8, rel=0.02)
+    assert columns["t_apply_ratio"] == pytest.approx(1.2, rel=0.01)
+
+
+def test_adapted_case_sets_the_consist_force_and_t_apply() -> None:
+    """F_B,NOM lands in the consist through F_B,NOM,CARS and %OB (F3.1.1); no values: same case."""
+    case = CASES["manifest"]  # 2 of 80 cars with inoperative brakes
+    learned = Learned(95.0, 1.5e6, PropagationResult.ADAPTED, EfficiencyOutcome.ACCEPTED)
+    onboard = adapted_case(case, learned)
+    assert onboard.consist.f_b_nom == pytest.approx(1.5e6, rel=1e-12)
+    assert onboard.air.t_apply_s == 95.0 and onboard.air.n_cars == case.air.n_cars
+    assert onboard.brake == case.brake and onboard.consist.length_ft == case.consist.length_ft
+    nothing = Learned(None, None, PropagationResult.NO_EOT, EfficiencyOutcome.TOO_FEW)
+    assert adapted_case(case, nothing) is case
+
+
+def test_short_hold_collects_too_few_points() -> None:
+    """Held 5 s: fewer than 10 F3.8 points, so the nominal F_B,NOM is kept (and counted)."""
+    case = CASES["intermodal"]
+    plan = LearningPlan(hold_s=5.0)
+    learned = learn(case, Perturbation(brake_force=0.9), plan)
+    assert learned.efficiency is EfficiencyOutcome.TOO_FEW and learned.f_b_nom_lbf is None
+    _, columns = adapted_trial(case, 40.0, 0.0, Perturbation(brake_force=0.9), plan=plan)
+    assert not columns["f_b_nom_adapted"] and columns["f_b_nom_ratio"] == 1.0
+
+
+def test_run_trials_with_adaption_is_deterministic() -> None:
+    """adapt=True: same seed, same frame; the same draws as without; adaption columns added."""
+    cases = [CASES["manifest"], CASES["unit_aluminum_coal"]]
+    a = run_trials(cases, 2, np.random.default_rng(5), adapt=True)
+    pd.testing.assert_frame_equal(a, run_trials(cases, 2, np.random.default_rng(5), adapt=True))
+    plain = run_trials(cases, 2, np.random.default_rng(5))
+    drawn = ["v_mph", "grade_pct", "f_brake_force", "f_cof", "f_t_apply", "f_weight"]
+    pd.testing.assert_frame_equal(a[drawn], plain[drawn])
+    assert list(a.columns[: len(plain.columns)]) == list(plain.columns)
+    assert list(a["t_apply_adapted"]) == [False, False, True, True]  # manifest: no EOT
+    assert a["f_b_nom_adapted"].all() and (a["adaption_accepted"] == a["t_apply_adapted"]).all()
+    assert set(a["propagation"]) == {"NO_EOT", "ADAPTED"}
+    assert list(summary(a).columns) == list(summary(plain).columns)
+
+
+@pytest.mark.parametrize("name", TYPES)
+def test_learning_grade_balances_the_lapped_nominal_train(name: str) -> None:
+    """The default learning grade is a descent on which the nominal train holds >= 10 mph."""
+    grade = balancing_grade_pct(CASES[name].consist, DEFAULT_PLAN)
+    assert -2.5 < grade < 0.0
+
+
+def test_eot_model_follows_the_f37_premise() -> None:
+    """The EOT trace is at its charged value, 3 psi down at t3, then ramps to the reduction."""
+    eot = EotModel.for_t_apply(93.0, 86.0, 62.86, 4.0)
+    assert eot.bpp_rear_psi(0.0, 12.0) == 86.0
+    assert eot.bpp_rear_psi(eot.t3_s, 12.0) == pytest.approx(83.0)
+    assert eot.bpp_rear_psi(eot.t3_s + 10.0, 12.0) == pytest.approx(83.0 - 10.0 * eot.rate_psi_s)
+    assert eot.bpp_rear_psi(1000.0, 12.0) == 74.0
+    for t_apply_s in (1.0, 300.0):  # no time left for the ramp; ramp slower than 0.0933 psi/s
+        with pytest.raises(ValueError, match="no EOT trace"):
+            EotModel.for_t_apply(t_apply_s, 86.0, 62.86, 4.0)
+
+
+def test_learning_plan_is_validated() -> None:
+    """F3.8 needs BPP_RED >= 10 psi and v >= 10 mph; counts are integers."""
+    with pytest.raises(ValueError, match=r"F3\.8"):
+        LearningPlan(reduction_psi=8.0)
+    with pytest.raises(ValueError, match=r"F3\.8"):
+        LearningPlan(v_start_mph=9.0)
+    with pytest.raises(ValueError, match="applications"):
+        LearningPlan(applications=1.5)  # type: ignore[arg-type]
+    with pytest.raises(ValueError, match="grade_pct"):
+        LearningPlan(grade_pct=math.inf)

@@ -15,6 +15,9 @@ Each step it
      with ``setSpeed`` (SUMO's own safe-speed check is off);
   6. while the MA limits a train, tracks the approach's safety margin under the true
      adhesion (capacity.records.Approach).
+In a PTC freight run (traci_control.freight) steps 3 and 5 are the freight loop's: the PTC
+enforcement, the engineer and the true air-brake physics set each train's speed; its approach
+margin is the distance from its front to the MA (at a stop: how far short it stopped).
 """
 
 from __future__ import annotations
@@ -32,12 +35,14 @@ from capacity.onboard import (
     ServiceBrakingModel,
     line_speed_mps,
 )
+from capacity.ptc.engineer import Handling
 from capacity.records import Approach, Passage, RunTime
 from capacity.sbd_table import AdhesionTables
 from capacity.stock import RollingStock
 from capacity.track import TrackDatabase
 from traci_control import sumo_api
 from traci_control.adhesion_loop import AdhesionLoop
+from traci_control.freight import FreightInput, FreightLoop
 from traci_control.schemes import SignallingScheme
 from traci_control.trains import (
     Event,
@@ -50,6 +55,8 @@ from traci_control.trains import (
 )
 
 MA_TOLERANCE_M = 1e-6
+#: A freight train's handlings in which the MA is what it brakes for (an approach).
+BRAKING = (Handling.BRAKE, Handling.PENALTY, Handling.EMERGENCY)
 
 
 @dataclass(slots=True)
@@ -91,8 +98,10 @@ class Controller:
         adhesion: AdhesionLoop | None = None,
         adhesion_tables: AdhesionTables | None = None,
         mix: Sequence[RollingStock] = (),
+        freight: FreightLoop | None = None,
     ) -> None:
         self._tracks = tracks
+        self._freight = freight
         self._scheme = scheme
         self._rules = rules
         self._adhesion = adhesion
@@ -135,12 +144,21 @@ class Controller:
             initial_state(scheduled_depart_s),
             train_type=train_type,
         )
+        if self._freight is not None:
+            self._freight.admit(vehicle_id, direction, train_type)
+
+    @property
+    def freight(self) -> FreightLoop | None:
+        """The run's PTC freight loop, if it has one."""
+        return self._freight
 
     def retire(self, vehicle_id: str) -> None:
         train = self._trains.pop(vehicle_id)
         _close_approach(train)
         if self._adhesion is not None:
             self._adhesion.forget(vehicle_id)
+        if self._freight is not None:
+            self._freight.forget(vehicle_id)
         self.finished.append(train)
 
     @property
@@ -163,10 +181,13 @@ class Controller:
 
     def step(self, time_s: float) -> None:
         observed = sumo_api.observe()
+        freight: list[tuple[ControlledTrain, float, float, float]] = []
         for direction in self._tracks:
             trains = [t for t in self._trains.values() if t.direction == direction]
             if trains:
-                self._control_direction(direction, trains, observed, time_s)
+                freight += self._control_direction(direction, trains, observed, time_s)
+        if freight:
+            self._drive_freight(freight, time_s)
 
     def _control_direction(
         self,
@@ -174,7 +195,8 @@ class Controller:
         trains: list[ControlledTrain],
         observed: Mapping[str, tuple[float, float]],
         time_s: float,
-    ) -> None:
+    ) -> list[tuple[ControlledTrain, float, float, float]]:
+        """Check and command one direction's trains; a freight run's come back for the loop."""
         speeds = np.array([observed[t.vehicle_id][0] for t in trains])
         fronts = np.array([t.depart_pos_m + observed[t.vehicle_id][1] for t in trains])
         lengths = np.array([t.length_m for t in trains])
@@ -182,12 +204,44 @@ class Controller:
         fronts, speeds = fronts[order], speeds[order]
         tails = fronts - lengths[order]
         ma = self._scheme[direction].authorities_m(fronts, tails)
+        freight = []
         for k, idx in enumerate(order):
             train = trains[idx]
             self._check(train, float(fronts[k]), float(speeds[k]), time_s)
+            if self._freight is not None:
+                freight.append((train, float(fronts[k]), float(tails[k]), float(ma[k])))
+                continue
             self._drive(
                 train, float(fronts[k]), float(tails[k]), float(speeds[k]), float(ma[k]), time_s
             )
+        return freight
+
+    def _drive_freight(self, rows: list[tuple[ControlledTrain, float, float, float]],
+                       time_s: float) -> None:
+        """Advance every freight train's operating state, then the PTC freight loop."""
+        assert self._freight is not None
+        rules, inputs = self._rules, []
+        for train, front_m, tail_m, ma_m in rows:
+            speed = self._freight.speed_mps(train.vehicle_id)
+            train.front_m, train.speed_mps = front_m, speed
+            train.state, events = advance(train.state, front_m, speed, time_s, rules.dt_s,
+                                          self._stops[train.direction], rules.stopping,
+                                          self._dwells[train.direction])
+            train.events.extend(events)
+            limit = line_speed_mps(self._tracks[train.direction], front_m, tail_m,
+                                   self._service_mps2[train.train_type], rules.dt_s)
+            inputs.append(FreightInput(train.vehicle_id, front_m, tail_m, ma_m, limit,
+                                       train.state.phase is Phase.DWELLING))
+            train.ma_m, train.permitted_mps = ma_m, math.inf
+        speeds = self._freight.step(inputs, time_s)
+        for (train, front_m, tail_m, ma_m), inp, speed in zip(rows, inputs, speeds, strict=True):
+            binding = (ma_m < math.inf and train.state.moving
+                       and self._freight.handling(train.vehicle_id) in BRAKING)
+            self._record_margin(train, binding, ma_m - front_m, train.speed_mps, time_s)
+            if self.trajectories is not None:
+                self.trajectories.append((train.vehicle_id, train.direction, time_s, front_m,
+                                          tail_m, train.speed_mps, inp.limit_mps, ma_m))
+            sumo_api.set_speed(train.vehicle_id, speed)
 
     def _check(
         self, train: ControlledTrain, front_m: float, speed_mps: float, time_s: float
@@ -303,6 +357,14 @@ class Controller:
             decel = self._adhesion.true_decel_mps2(train.direction, tail_m, ma_m, time_s,
                                                    self._brakes_mps2[train.train_type])
         margin_m = ma_m - front_m - speed_mps * speed_mps / (2.0 * decel)
+        self._record_margin(train, True, margin_m, speed_mps, time_s)
+
+    @staticmethod
+    def _record_margin(train: ControlledTrain, binding: bool, margin_m: float,
+                       speed_mps: float, time_s: float) -> None:
+        if not binding:
+            _close_approach(train)
+            return
         if train.approach is None:
             train.approach = [time_s, time_s, margin_m, speed_mps]
         train.approach[1] = time_s

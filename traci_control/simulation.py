@@ -6,6 +6,7 @@ simulation per process, ../shared/notes/sumo-rail.md).
 
 from __future__ import annotations
 
+import dataclasses
 import tempfile
 import time
 from collections.abc import Iterator, Mapping
@@ -25,16 +26,20 @@ from capacity.runspec import (
     SchemePlan,
     built_network,
 )
+from capacity.stock import RollingStock
 from capacity.track import TrackDatabase
 from networks.build import BuiltNetwork
 from networks.trackdb import track_database
 from traci_control import sumo_api
 from traci_control.adhesion_loop import AdhesionLoop
 from traci_control.controller import Controller, ControlRules, passages_of, run_time_of
+from traci_control.freight import FreightLoop
 from traci_control.routes import type_id_of, write_route_file
 from traci_control.schemes import FixedBlock, MovingBlock, SignallingScheme
 
 SLOWEST_RUN_FACTOR = 4.0  # a run longer than this times the free run time is a deadlock
+# SUMO's accel/decel caps for PTC freight: above anything the freight physics commands
+PTC_SUMO_CAP_MPS2 = 3.0
 
 
 @dataclass(frozen=True, slots=True)
@@ -105,7 +110,7 @@ def sumo_session(
     with tempfile.TemporaryDirectory(prefix="capacity-run-") as tmp:
         route_file = write_route_file(
             Path(tmp) / "trains.rou.xml",
-            spec.mix,
+            _sumo_stocks(spec),
             spec.mas_mps * MAX_SPEED_FACTOR,
             {d: net.routes[d] for d in directions},
         )
@@ -124,6 +129,14 @@ def sumo_session(
             yield tracks
         finally:
             sumo_api.close()
+
+
+def _sumo_stocks(spec: RunSpec) -> tuple[RollingStock, ...]:
+    """The vTypes: a PTC freight train's SUMO caps stand aside for its own physics."""
+    if spec.ptc is None:
+        return spec.mix
+    return tuple(dataclasses.replace(s, max_accel_mps2=PTC_SUMO_CAP_MPS2,
+                                     emergency_decel_mps2=PTC_SUMO_CAP_MPS2) for s in spec.mix)
 
 
 def run(spec: RunSpec, network: BuiltNetwork | None = None) -> RunRecords:
@@ -211,8 +224,12 @@ def _controller(
         rng = np.random.default_rng(spec.seed)
         adhesion = AdhesionLoop(spec.adhesion, tracks, spec.stock.emergency_decel_mps2,
                                 spec.scheme.map_rules, rng)
+    freight = None
+    if spec.ptc is not None:
+        freight = FreightLoop(tracks, spec.mix, spec.ptc, np.random.default_rng(spec.seed),
+                              spec.step_length_s)
     controller = Controller(tracks, schemes, make_authorities(spec), rules, adhesion,
-                            spec.scheme.adhesion_tables, spec.mix)
+                            spec.scheme.adhesion_tables, spec.mix, freight)
     if spec.record_trajectories:
         controller.trajectories = []
     return controller
@@ -258,5 +275,8 @@ def _records(
         approaches=tuple(a for t in trains for a in t.approaches),
         brake_limited_steps=controller.brake_limited_steps,
         observations=controller.adhesion_observations,
+        ptc_enforcements=freight.enforcements if (freight := controller.freight) else 0,
+        ptc_emergencies=freight.emergencies if freight else 0,
+        ptc_predictions=freight.predictions if freight else 0,
         trajectories=tuple(controller.trajectories or ()),
     )

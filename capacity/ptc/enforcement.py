@@ -257,13 +257,22 @@ def update_targets(targets: tuple[Target, ...], head_ft: float,
     return tuple(t for t in targets if direction * (t.position_ft - head_ft) >= 0.0)
 
 
-def _next_mode(mode: EnforcementMode, prediction: Prediction, v_mph: float) -> EnforcementMode:
-    """F3.2.6/F3.2.7 transitions; an enforcement latches until the train stops."""
+def next_mode(mode: EnforcementMode, enforce: bool, emergency_enforce: bool,
+              v_mph: float) -> EnforcementMode:
+    """F3.2.6/F3.2.7 transitions; an enforcement latches until the train stops.
+
+    >>> next_mode(EnforcementMode.MONITORING, True, False, 40.0).name
+    'PENALTY'
+    >>> next_mode(EnforcementMode.PENALTY, False, True, 40.0).name
+    'EMERGENCY'
+    >>> next_mode(EnforcementMode.EMERGENCY, False, False, 0.0).name
+    'MONITORING'
+    """
     if mode is EnforcementMode.MONITORING:
-        return EnforcementMode.PENALTY if prediction.enforce else mode
+        return EnforcementMode.PENALTY if enforce else mode
     if v_mph == 0.0:
         return EnforcementMode.MONITORING
-    if mode is EnforcementMode.PENALTY and prediction.emergency_enforce:
+    if mode is EnforcementMode.PENALTY and emergency_enforce:
         return EnforcementMode.EMERGENCY
     return mode
 
@@ -277,5 +286,5 @@ def step(state: EnforcementState, inputs: EnforcementInputs) -> EnforcementState
                          power=inputs.power, db_coeff=inputs.db_coeff,
                          db_active=inputs.db_active, direction=inputs.direction,
                          dt_s=inputs.dt_s)
-    return EnforcementState(_next_mode(state.mode, prediction, inputs.v_mph), targets,
-                            prediction)
+    mode = next_mode(state.mode, prediction.enforce, prediction.emergency_enforce, inputs.v_mph)
+    return EnforcementState(mode, targets, prediction)

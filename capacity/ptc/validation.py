@@ -6,12 +6,19 @@ stops short of it 99.5 % of the time.  This module runs that experiment against 
 implementation:
 
 1. a *true train* has the consist's physics (F3.3 air brake, F3.5 forces, F3.9 integration) with
-   its uncertain parameters scaled by a :class:`Perturbation`, drawn by :func:`draw_perturbation`
-   from a seeded ``numpy.random.Generator`` with the :class:`Spreads` below;
+   its uncertain parameters scaled by a :class:`~capacity.ptc.perturbation.Perturbation`, drawn
+   by :func:`~capacity.ptc.perturbation.draw_perturbation` from a seeded
+   ``numpy.random.Generator`` with the :class:`~capacity.ptc.perturbation.Spreads` (factors,
+   their meaning and :data:`DEFAULT_SPREADS`: :mod:`capacity.ptc.perturbation`; re-exported);
 2. the enforcement algorithm, with the *nominal* parameters, monitors it once a second
    (:func:`capacity.ptc.enforcement.predict`, one zero-speed target) until it enforces;
 3. the true train then makes the penalty application (head-end BPP -4 psi/s, F3.9) with its own
    parameters and runs to a stop (:func:`true_penalty_stop_ft`); ``short_ft`` = target - stop.
+
+With ``adapt`` (:func:`run_trials`, :func:`adapted_trial`) a learning phase comes first: the
+true train makes service applications and the onboard's F3.7/F3.8 adaptions
+(:mod:`capacity.ptc.learning`) measure T_APPLY and F_B,NOM; step 2 then uses them
+(:func:`adapted_case`) where produced, the nominal values elsewhere.
 
 Driving model and choices (ours; the spec describes no harness beyond F2):
 
@@ -20,17 +27,15 @@ Driving model and choices (ours; the spec describes no harness beyond F2):
 - The target is placed ``stop distance + TO + (LEAD_STEPS + phase) * v * dt`` ahead of the
   start, ``phase`` ~ U(0, 1): the 1 Hz sampling lands anywhere in the last second before the
   margin turns negative, so the enforcement comes up to one step (v * dt) late, as on a train.
+  With adaptions the target is placed from the onboard's (adapted) prediction.
 - The penalty application starts at the enforcing iteration with no further latency.  Only the
   penalty stop is measured: the emergency back-up of F3.2.7 is not applied to the true train,
   since F3.10's offset is meant to cover the penalty stop alone.
-- The perturbation factors multiply: ``brake_force`` F_B,SHOE (F_B,NOM and rigging efficiency,
-  F3.1.1/F3.3.5), ``cof`` COF_SHOE,WHEEL (F3.5.4), ``t_apply`` every propagation time of
-  :class:`AirBrakeParams` (F3.1.1/F3.3), ``weight`` W_TRAIN in mass, grade, curve and Davis
-  terms (F3.5.2/F3.5.3), ``resistance`` F_RES (F3.5.3).  The true brake force does not follow
-  the weight: the shoes are the cars' hardware, not the declared load.
-- :data:`DEFAULT_SPREADS`: normal, mean 1, standard deviations 7.5 % brake force, 5 % COF,
-  10 % propagation time, 3 % weight, 15 % resistance, truncated at 3 sigma.  They are our
-  engineering guesses (the spec does not publish its Monte Carlo inputs); pass your own.
+- The true brake force does not follow the weight: the shoes are the cars' hardware, not the
+  declared load.
+- An adapted F_B,NOM enters the consist as the preprocessed F_B,NOM,CARS of F3.1.1
+  (``Consist.brake_shoe_force_lbf``, before %OB, F_B,NOM,LOCS added back), so that the
+  consist's F_B,NOM equals it; the adapted T_APPLY gives ``AirBrakeParams.from_t_apply``.
 
 >>> p = Perturbation()
 >>> p.brake_force, p.is_nominal
@@ -41,23 +46,31 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
-from dataclasses import asdict, dataclass, fields, replace
-from typing import Final
+from dataclasses import asdict, dataclass, replace
+from typing import TYPE_CHECKING, Any, Final
 
 import numpy as np
 import pandas as pd
 
 from capacity.ptc import airbrake
-from capacity.ptc import constants as k
 from capacity.ptc.airbrake import AirBrakeParams, AirBrakeState
-from capacity.ptc.case import PtcCase
 from capacity.ptc.consist import Consist
 from capacity.ptc.enforcement import Prediction, Target, decide, predict
-from capacity.ptc.forces import (
-    brake_shoe_cof,
-    curve_force_lbf,
-    davis_resistance_lbf,
-    grade_force_lbf,
+from capacity.ptc.learning import (
+    DEFAULT_PLAN,
+    Learned,
+    LearningPlan,
+    learn,
+    true_acceleration_ftps2,
+    true_air,
+    uniform_grade_track,
+)
+from capacity.ptc.perturbation import (
+    DEFAULT_SPREADS,
+    TRUNCATE_SIGMA,
+    Perturbation,
+    Spreads,
+    draw_perturbation,
 )
 from capacity.ptc.profile import (
     BPP_PENALTY_RATE_PSI_S,
@@ -67,19 +80,20 @@ from capacity.ptc.profile import (
     ProfilePoint,
     advance,
 )
-from capacity.ptc.track import (
-    PiecewiseProfile,
-    TrackProfile,
-    average_curvature_deg_per_100ft,
-    average_grade_pct,
-)
+from capacity.ptc.track import TrackProfile
+
+if TYPE_CHECKING:  # capacity.ptc.case imports capacity.study, which imports this module
+    from capacity.ptc.case import PtcCase
 
 __all__ = [
     "DEFAULT_SPREADS",
     "LEAD_STEPS",
+    "TRUNCATE_SIGMA",
     "Perturbation",
     "Spreads",
     "Trial",
+    "adapted_case",
+    "adapted_trial",
     "draw_perturbation",
     "run_trials",
     "summary",
@@ -91,104 +105,10 @@ __all__ = [
 
 #: Monitoring iterations without enforcement before the one that enforces (our choice).
 LEAD_STEPS: Final = 2
-#: Truncation of the normal draws, in standard deviations (our choice).
-TRUNCATE_SIGMA: Final = 3.0
 #: Far-away target for the calibration prediction (ft ahead), beyond any freight stop.
 _FAR_FT: Final = 1.0e7
 #: Percentiles of short_ft reported by :func:`summary`.
 PERCENTILES: Final = (1, 5, 50, 95, 99)
-
-
-@dataclass(frozen=True, slots=True)
-class Perturbation:
-    """True-train / nominal ratios of the uncertain parameters (see the module docstring)."""
-
-    brake_force: float = 1.0
-    cof: float = 1.0
-    t_apply: float = 1.0
-    weight: float = 1.0
-    resistance: float = 1.0
-
-    def __post_init__(self) -> None:
-        for f in fields(self):
-            value = getattr(self, f.name)
-            if not (math.isfinite(value) and value > 0.0):
-                raise ValueError(f"{f.name} factor must be finite and > 0, got {value!r}")
-
-    @property
-    def is_nominal(self) -> bool:
-        """True when every factor is exactly 1 (the true train is the nominal one)."""
-        return all(getattr(self, f.name) == 1.0 for f in fields(self))
-
-
-@dataclass(frozen=True, slots=True)
-class Spreads:
-    """Standard deviations of the :class:`Perturbation` factors (fractions of nominal).
-
-    >>> Spreads().t_apply
-    0.1
-    """
-
-    brake_force: float = 0.075
-    cof: float = 0.05
-    t_apply: float = 0.10
-    weight: float = 0.03
-    resistance: float = 0.15
-
-    def __post_init__(self) -> None:
-        for f in fields(self):
-            value = getattr(self, f.name)
-            if not (math.isfinite(value) and 0.0 <= value * TRUNCATE_SIGMA < 1.0):
-                raise ValueError(f"{f.name} spread must be in [0, 1/{TRUNCATE_SIGMA:g}), "
-                                 f"got {value!r}")
-
-
-DEFAULT_SPREADS: Final = Spreads()
-
-
-def draw_perturbation(rng: np.random.Generator, spreads: Spreads = DEFAULT_SPREADS) -> Perturbation:
-    """One true train: each factor ~ N(1, spread), clipped to 1 +- 3 spread.
-
-    >>> a = draw_perturbation(np.random.default_rng(7))
-    >>> a == draw_perturbation(np.random.default_rng(7)), a.is_nominal
-    (True, False)
-    >>> draw_perturbation(np.random.default_rng(7), Spreads(0, 0, 0, 0, 0)).is_nominal
-    True
-    """
-    names = [f.name for f in fields(Spreads)]
-    sd = np.array([getattr(spreads, n) for n in names])
-    z = np.clip(rng.standard_normal(len(names)), -TRUNCATE_SIGMA, TRUNCATE_SIGMA)
-    return Perturbation(**{n: float(v) for n, v in zip(names, 1.0 + sd * z, strict=True)})
-
-
-def uniform_grade_track(grade_pct: float) -> PiecewiseProfile:
-    """A tangent track of constant %Grd (positive uphill in +x), extended both ways (F3.4.1).
-
-    >>> round(average_grade_pct(uniform_grade_track(-0.7), 5000.0, -1000.0), 12)
-    -0.7
-    """
-    return PiecewiseProfile(((0.0, 0.0), (k.PERCENT, grade_pct)))
-
-
-def _true_air(air: AirBrakeParams, factor: float) -> AirBrakeParams:
-    """Every propagation time of F3.3 scaled by the true/nominal ``factor``."""
-    return replace(air, t_apply_s=air.t_apply_s * factor,
-                   t_apply_quickserv_s=air.t_apply_quickserv_s * factor,
-                   t_apply_emg_s=air.t_apply_emg_s * factor)
-
-
-def _true_acceleration_ftps2(consist: Consist, p: Perturbation, profile: TrackProfile,
-                             point: ProfilePoint, shoe_lbf: float, direction: int) -> float:
-    """a = F_NET / m (F3.5, F3.9) of the true train, ft/s^2 along the travel; F_LOC = 0."""
-    tail_ft = point.x_ft - direction * consist.length_ft
-    grade = average_grade_pct(profile, point.x_ft, tail_ft)
-    crv = average_curvature_deg_per_100ft(profile, point.x_ft, tail_ft)
-    w_tons, v = consist.w_train_tons * p.weight, point.v_mph
-    f_res = p.resistance * davis_resistance_lbf(w_tons, consist.n_axles_total, consist.n_locs,
-                                                consist.n_cars, v)
-    f_brk = -shoe_lbf * brake_shoe_cof(v) * p.cof
-    f_net = 0.0 + grade_force_lbf(w_tons, grade) + curve_force_lbf(w_tons, crv) + f_res + f_brk
-    return f_net / (w_tons * k.LB_PER_TON / k.G_FTPS2)
 
 
 def true_penalty_stop_ft(consist: Consist, profile: TrackProfile, head_ft: float, v_mph: float,
@@ -203,13 +123,13 @@ def true_penalty_stop_ft(consist: Consist, profile: TrackProfile, head_ft: float
     """
     if v_mph == 0.0:
         return head_ft
-    air_true, bpp_cur = _true_air(air, perturbation.t_apply), brake.brake_pipe.bpp_front_psi
+    air_true, bpp_cur = true_air(air, perturbation.t_apply), brake.brake_pipe.bpp_front_psi
     f_b_true = consist.f_b_nom * perturbation.brake_force
     shoe_lbf = airbrake.brake_shoe_force_lbf(f_b_true, brake.bcp_psi)
     point = ProfilePoint(0.0, head_ft, v_mph, brake.bcp_psi)
     for n in range(1, max_steps + 1):
-        a_ftps2 = _true_acceleration_ftps2(consist, perturbation, profile, point, shoe_lbf,
-                                           direction)
+        a_ftps2 = true_acceleration_ftps2(consist, perturbation, profile, point, shoe_lbf,
+                                          direction)
         point = advance(point, a_ftps2, dt_s, direction)
         if point.v_mph == 0.0:
             return point.x_ft
@@ -263,20 +183,24 @@ def _place_target(case: PtcCase, track: TrackProfile, v_mph: float, phase: float
 
 
 def trial(case: PtcCase, v_mph: float, grade_pct: float, perturbation: Perturbation, *,
-          phase: float = 0.5, dt_s: float = DEFAULT_DT_S) -> Trial:
+          phase: float = 0.5, dt_s: float = DEFAULT_DT_S,
+          onboard: PtcCase | None = None) -> Trial:
     """Monitor the constant-speed approach at 1/dt Hz until enforcement, then the true stop.
 
     ``case`` gives the consist, air brake state and F3.10 inputs; its own track, speed and
     targets are not used (a uniform ``grade_pct`` track, ``v_mph``, one zero-speed target).
+    The true train is ``case`` scaled by ``perturbation``; the algorithm places the target and
+    predicts with ``onboard`` (default ``case``; after the adaptions :func:`adapted_case`).
     """
     if not (math.isfinite(v_mph) and v_mph > 0.0 and 0.0 <= phase < 1.0):
         raise ValueError(f"need v_mph > 0 and 0 <= phase < 1, got {v_mph}, {phase}")
+    algo = case if onboard is None else onboard
     track = uniform_grade_track(grade_pct)
-    target = _place_target(case, track, v_mph, phase, dt_s)
+    target = _place_target(algo, track, v_mph, phase, dt_s)
     step_ft = v_mph * FTPS_PER_MPH * dt_s
     for n in range(1, LEAD_STEPS + 3):
         head_ft = n * step_ft  # constant-speed approach: one step per iteration
-        pred = _predict(case, track, head_ft, v_mph, target, dt_s)
+        pred = _predict(algo, track, head_ft, v_mph, target, dt_s)
         if pred.enforce:
             stop_ft = true_penalty_stop_ft(case.consist, track, head_ft, v_mph, case.brake,
                                            case.air, perturbation, dt_s=dt_s)
@@ -292,14 +216,64 @@ def true_stop_ft(case: PtcCase, v_mph: float, grade_pct: float, perturbation: Pe
     return trial(case, v_mph, grade_pct, perturbation, phase=phase, dt_s=dt_s).stop_ft
 
 
+def _with_f_b_nom(consist: Consist, f_b_nom_lbf: float) -> Consist | None:
+    """The consist whose F_B,NOM (F3.1.1) is ``f_b_nom_lbf``: F_B,NOM,CARS before %OB, None if
+    that would be negative (below F_B,NOM,LOCS) or there is no operative car brake."""
+    cars_lbf = f_b_nom_lbf - consist.f_b_nom_locs
+    if cars_lbf < 0.0 or consist.pct_ob <= 0.0:
+        return None
+    return replace(consist, brake_shoe_force_lbf=cars_lbf / consist.pct_ob)
+
+
+def adapted_case(case: PtcCase, learned: Learned) -> PtcCase:
+    """The onboard's case after learning: F_B,NOM (F3.8) and T_APPLY (F3.7) where adapted.
+
+    F3.7/F3.8: the adapted value "replaces the nominal value".  ``case`` itself when neither
+    was produced (or the F_B,NOM is unusable, :func:`_with_f_b_nom`).
+    """
+    consist, air = case.consist, case.air
+    if learned.f_b_nom_lbf is not None:
+        consist = _with_f_b_nom(consist, learned.f_b_nom_lbf) or consist
+    if learned.t_apply_s is not None:
+        air = AirBrakeParams.from_t_apply(learned.t_apply_s, air.n_cars)
+    if consist is case.consist and air is case.air:
+        return case
+    return replace(case, consist=consist, air=air)
+
+
+def adapted_trial(case: PtcCase, v_mph: float, grade_pct: float, perturbation: Perturbation,
+                  *, phase: float = 0.5, plan: LearningPlan = DEFAULT_PLAN
+                  ) -> tuple[Trial, dict[str, Any]]:
+    """The learning phase (:func:`capacity.ptc.learning.learn`, F3.7/F3.8), then the trial with
+    the adapted values; plus the adaption columns of :func:`run_trials`."""
+    learned = learn(case, perturbation, plan)
+    onboard = adapted_case(case, learned)
+    t_apply_adapted = onboard.air is not case.air
+    f_b_nom_adapted = onboard.consist is not case.consist
+    columns = {
+        "t_apply_adapted": t_apply_adapted, "f_b_nom_adapted": f_b_nom_adapted,
+        "adaption_accepted": t_apply_adapted and f_b_nom_adapted,
+        "t_apply_ratio": onboard.air.t_apply_s / case.air.t_apply_s,
+        "f_b_nom_ratio": onboard.consist.f_b_nom / case.consist.f_b_nom,
+        "propagation": learned.propagation.name, "efficiency": learned.efficiency.name,
+    }
+    return trial(case, v_mph, grade_pct, perturbation, phase=phase, onboard=onboard), columns
+
+
 def run_trials(cases: Sequence[PtcCase], n: int, rng: np.random.Generator, *,
                spreads: Spreads = DEFAULT_SPREADS,
                speed_range_mph: tuple[float, float] = (20.0, 60.0),
-               grade_range_pct: tuple[float, float] = (-1.0, 1.0)) -> pd.DataFrame:
+               grade_range_pct: tuple[float, float] = (-1.0, 1.0),
+               adapt: bool = False, plan: LearningPlan = DEFAULT_PLAN) -> pd.DataFrame:
     """``n`` trials per case: v, grade, phase uniform, a perturbation each; one row per trial.
 
     Columns: train_type, trial, the :class:`Trial` fields, short_ft, stopped_short and the
-    perturbation factors (``f_brake_force`` ...).  Same ``rng`` state, same frame.
+    perturbation factors (``f_brake_force`` ...).  Same ``rng`` state, same frame.  With
+    ``adapt`` each trial is an :func:`adapted_trial` (same draws as without), and the frame adds
+    ``t_apply_adapted``, ``f_b_nom_adapted`` and ``adaption_accepted`` (both), the onboard's
+    adapted/nominal ``t_apply_ratio`` and ``f_b_nom_ratio`` (1 where nominal), and the
+    ``propagation`` / ``efficiency`` results (:class:`~capacity.ptc.learning.PropagationResult`,
+    :class:`~capacity.ptc.adaption.EfficiencyOutcome` names).
     """
     if n < 1:
         raise ValueError(f"n must be >= 1, got {n}")
@@ -310,10 +284,15 @@ def run_trials(cases: Sequence[PtcCase], n: int, rng: np.random.Generator, *,
             grade_pct = float(rng.uniform(*grade_range_pct))
             phase = float(rng.uniform(0.0, 1.0))
             pert = draw_perturbation(rng, spreads)
-            t = trial(case, v_mph, grade_pct, pert, phase=phase)
+            extra: dict[str, Any] = {}
+            if adapt:
+                t, extra = adapted_trial(case, v_mph, grade_pct, pert, phase=phase, plan=plan)
+            else:
+                t = trial(case, v_mph, grade_pct, pert, phase=phase)
             rows.append({"train_type": case.train_type_key, "trial": i, **asdict(t),
                          "short_ft": t.short_ft, "stopped_short": t.short_ft > 0.0,
-                         **{f"f_{name}": value for name, value in asdict(pert).items()}})
+                         **{f"f_{name}": value for name, value in asdict(pert).items()},
+                         **extra})
     return pd.DataFrame(rows)
 
 
