@@ -16,10 +16,8 @@ from capacity.ptc.driving import (
     PtcSetup,
     Throttle,
     locomotive_force_lbf,
-    mass_slug,
     penalty_separation_m,
     ptc_consist,
-    true_net_force_lbf,
 )
 from capacity.ptc.enforcement import EnforcementMode
 from capacity.ptc.engineer import (
@@ -31,7 +29,7 @@ from capacity.ptc.engineer import (
     warning_ft,
 )
 from capacity.ptc.forces import net_force_lbf
-from capacity.ptc.perturbation import Perturbation
+from capacity.ptc.perturbation import Perturbation, true_mass_slug, true_net_force_lbf
 from capacity.ptc.traction import dynamic_brake_capacity_lbf, tractive_effort_lbf
 from capacity.stock import BUILT_IN_STOCK, FREIGHT_CONSISTS, LOCO_WEIGHT_TONS
 
@@ -143,7 +141,8 @@ def test_nominal_true_forces_are_f3_5() -> None:
         assert true_net_force_lbf(consist, Perturbation(), v, g, crv, shoe) == pytest.approx(
             net_force_lbf(consist, v, g, crv, shoe))
     heavy = Perturbation(weight=1.1)
-    assert mass_slug(consist, heavy) == pytest.approx(1.1 * mass_slug(consist, Perturbation()))
+    assert true_mass_slug(consist, heavy) == pytest.approx(
+        1.1 * true_mass_slug(consist, Perturbation()))
 
 
 def test_locomotive_force_limits() -> None:

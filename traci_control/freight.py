@@ -49,9 +49,7 @@ from capacity.ptc.driving import (
     PtcSetup,
     Throttle,
     locomotive_force_lbf,
-    mass_slug,
     ptc_consist,
-    true_net_force_lbf,
 )
 from capacity.ptc.enforcement import EnforcementMode, next_mode, offset_consist
 from capacity.ptc.engineer import (
@@ -62,7 +60,7 @@ from capacity.ptc.engineer import (
     warning_ft,
 )
 from capacity.ptc.offset import OffsetConsist, target_offset_ft
-from capacity.ptc.perturbation import Perturbation
+from capacity.ptc.perturbation import Perturbation, true_air, true_mass_slug, true_net_force_lbf
 from capacity.ptc.profile import FTPS_PER_MPH, BrakeApplication
 from capacity.ptc.track import PiecewiseProfile
 from capacity.stock import BRAKE_PIPE_PSI, RollingStock
@@ -130,7 +128,7 @@ class FreightLoop:
         consist, loaded = self._types[train_type]
         truth = self._setup.draw_perturbation(self._rng)
         air = AirBrakeParams.from_t_apply(consist.t_apply, consist.n_cars)
-        air_true = AirBrakeParams.from_t_apply(consist.t_apply * truth.t_apply, consist.n_cars)
+        air_true = true_air(air, truth.t_apply)
         charged = AirBrakeState.charged(BRAKE_PIPE_PSI)
         self._trains[vehicle_id] = FreightTrain(
             vehicle_id, self._directions[direction], train_type, consist,
@@ -252,7 +250,7 @@ class FreightLoop:
         rules, consist, p = self._setup.rules, train.consist, train.truth
         shoe_lbf = airbrake.brake_shoe_force_lbf(consist.f_b_nom, train.brake_true.bcp_psi)
         other_lbf = true_net_force_lbf(consist, p, train.v_mph, grade_pct, crv, shoe_lbf)
-        m = mass_slug(consist, p)
+        m = true_mass_slug(consist, p)
         throttle = Throttle(train.engineer.handling, train.engineer.warned_at_s is not None,
                             train.brake_true.bcp_psi)
         f_loc = locomotive_force_lbf(throttle, rules, consist.n_locs, train.v_mph,

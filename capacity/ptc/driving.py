@@ -9,9 +9,8 @@ What a capacity run needs besides the algorithm itself (000_57929f3360112d3d.txt
   (:mod:`capacity.ptc.engineer`), the true-train perturbation spreads of the F2 harness
   (``capacity.ptc.validation.Spreads``; all zero, the default, makes the true train the
   nominal one) and the engineer's reaction-time distribution (log-normal).
-- :func:`true_net_force_lbf` is F3.5's F_NET of the true train (F_LOC excluded), the same
-  terms the prediction uses with the true/nominal factors applied as the F2 harness does;
-  :func:`locomotive_force_lbf` is the engineer's throttle or dynamic brake on top of it.
+- :func:`locomotive_force_lbf` is the engineer's throttle or dynamic brake on top of the true
+  train's F_NET (capacity.ptc.perturbation.true_net_force_lbf, the F2 harness's physics).
 """
 
 from __future__ import annotations
@@ -21,17 +20,10 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from capacity.ptc import constants as k
 from capacity.ptc.airbrake import AirBrakeParams, AirBrakeState
 from capacity.ptc.consist import Consist, Locomotive, LocomotiveStatus, TrainType
 from capacity.ptc.enforcement import offset_consist
 from capacity.ptc.engineer import EngineerRules, Handling
-from capacity.ptc.forces import (
-    brake_shoe_cof,
-    curve_force_lbf,
-    davis_resistance_lbf,
-    grade_force_lbf,
-)
 from capacity.ptc.offset import PowerConfiguration, target_offset_ft
 from capacity.ptc.perturbation import Perturbation, Spreads, draw_perturbation
 from capacity.ptc.profile import FTPS_PER_MPH, penalty_profile
@@ -93,21 +85,6 @@ def ptc_consist(stock: RollingStock) -> tuple[Consist, bool]:
 
 
 POWER = PowerConfiguration.HEAD_END  # every library consist has its locomotives at the head
-
-
-def true_net_force_lbf(consist: Consist, p: Perturbation, v_mph: float, grade_pct: float,
-                       crv: float, shoe_lbf: float) -> float:
-    """F_NET - F_LOC of the true train (F3.5.2-F3.5.4; factors as capacity.ptc.validation)."""
-    w_tons = consist.w_train_tons * p.weight
-    f_res = p.resistance * davis_resistance_lbf(w_tons, consist.n_axles_total, consist.n_locs,
-                                                consist.n_cars, v_mph)
-    f_brk = -shoe_lbf * p.brake_force * brake_shoe_cof(v_mph) * p.cof
-    return grade_force_lbf(w_tons, grade_pct) + curve_force_lbf(w_tons, crv) + f_res + f_brk
-
-
-def mass_slug(consist: Consist, p: Perturbation) -> float:
-    """m = W_TRAIN (lb) / g (F3.9), of the true train."""
-    return consist.w_train_tons * p.weight * k.LB_PER_TON / k.G_FTPS2
 
 
 @dataclass(frozen=True, slots=True)

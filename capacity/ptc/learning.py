@@ -8,8 +8,8 @@ makes service applications and the onboard runs the state machines of
 F3.3 model (nominal parameters) for F3.7 (F3.3.1 BPP_FRONT/REAR/SET, estimated ARP_EQU); the
 true speed, the *estimated* BCP, state and BPP_RED, and the nominal F_GRD, F_CRV, F_RES,
 COF_SHOE,WHEEL and mass (F3.5) for F3.8.  :func:`learn` returns the adapted T_APPLY and F_B,NOM
-(None if not produced).  The true-train physics of the harness (:func:`true_air`,
-:func:`true_acceleration_ftps2`, :func:`uniform_grade_track`) lives here so both can use it.
+(None if not produced).  The true-train step of the harness (:func:`true_acceleration_ftps2`
+on the forces of :mod:`capacity.ptc.perturbation`, :func:`uniform_grade_track`) lives here.
 
 Choices (ours; the spec gives the adaptions, not the runs that feed them):
 
@@ -80,7 +80,7 @@ from capacity.ptc.forces import (
     grade_force_lbf,
 )
 from capacity.ptc.offset import TrainTypeName
-from capacity.ptc.perturbation import Perturbation
+from capacity.ptc.perturbation import Perturbation, true_air, true_mass_slug, true_net_force_lbf
 from capacity.ptc.profile import BPP_PENALTY_RATE_PSI_S, DEFAULT_DT_S, ProfilePoint, advance
 from capacity.ptc.track import (
     PiecewiseProfile,
@@ -122,25 +122,17 @@ def uniform_grade_track(grade_pct: float) -> PiecewiseProfile:
     return PiecewiseProfile(((0.0, 0.0), (k.PERCENT, grade_pct)))
 
 
-def true_air(air: AirBrakeParams, factor: float) -> AirBrakeParams:
-    """Every propagation time of F3.3 scaled by the true/nominal ``factor``."""
-    return replace(air, t_apply_s=air.t_apply_s * factor,
-                   t_apply_quickserv_s=air.t_apply_quickserv_s * factor,
-                   t_apply_emg_s=air.t_apply_emg_s * factor)
-
-
 def true_acceleration_ftps2(consist: Consist, p: Perturbation, profile: TrackProfile,
                             point: ProfilePoint, shoe_lbf: float, direction: int) -> float:
-    """a = F_NET / m (F3.5, F3.9) of the true train, ft/s^2 along the travel; F_LOC = 0."""
+    """a = F_NET / m (F3.5, F3.9) of the true train, ft/s^2 along the travel; F_LOC = 0.
+
+    ``shoe_lbf`` is F_B,SHOE of the nominal F_B,NOM; the true brake force factor applies here.
+    """
     tail_ft = point.x_ft - direction * consist.length_ft
     grade = average_grade_pct(profile, point.x_ft, tail_ft)
     crv = average_curvature_deg_per_100ft(profile, point.x_ft, tail_ft)
-    w_tons, v = consist.w_train_tons * p.weight, point.v_mph
-    f_res = p.resistance * davis_resistance_lbf(w_tons, consist.n_axles_total, consist.n_locs,
-                                                consist.n_cars, v)
-    f_brk = -shoe_lbf * brake_shoe_cof(v) * p.cof
-    f_net = 0.0 + grade_force_lbf(w_tons, grade) + curve_force_lbf(w_tons, crv) + f_res + f_brk
-    return f_net / (w_tons * k.LB_PER_TON / k.G_FTPS2)
+    f_net = true_net_force_lbf(consist, p, point.v_mph, grade, crv, shoe_lbf)
+    return f_net / true_mass_slug(consist, p)
 
 
 # --- plan, EOT model, result ------------------------------------------------------------------
@@ -297,7 +289,7 @@ def _step_truth(run: _Run, brake: AirBrakeState, point: ProfilePoint, front_psi:
     """One F3.9 step of the true train (F_LOC = 0), then its F3.3 model on the same BPPs."""
     c, p, dt = run.case.consist, run.train, run.plan.dt_s
     if run.moving:
-        shoe = airbrake.brake_shoe_force_lbf(c.f_b_nom * p.brake_force, brake.bcp_psi)
+        shoe = airbrake.brake_shoe_force_lbf(c.f_b_nom, brake.bcp_psi)  # nominal F_B,NOM
         point = advance(point, true_acceleration_ftps2(c, p, run.track, point, shoe, 1), dt, 1)
     air = true_air(run.case.air, p.t_apply)
     return airbrake.step(brake, front_psi, rear_psi, dt, air), point

@@ -21,10 +21,20 @@ freight trains (capacity.ptc.driving).
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, fields
+from dataclasses import dataclass, fields, replace
 from typing import Final
 
 import numpy as np
+
+from capacity.ptc import constants as k
+from capacity.ptc.airbrake import AirBrakeParams
+from capacity.ptc.consist import Consist
+from capacity.ptc.forces import (
+    brake_shoe_cof,
+    curve_force_lbf,
+    davis_resistance_lbf,
+    grade_force_lbf,
+)
 
 #: Truncation of the normal draws, in standard deviations (our choice).
 TRUNCATE_SIGMA: Final = 3.0
@@ -89,3 +99,29 @@ def draw_perturbation(rng: np.random.Generator, spreads: Spreads = DEFAULT_SPREA
     sd = np.array([getattr(spreads, n) for n in names])
     z = np.clip(rng.standard_normal(len(names)), -TRUNCATE_SIGMA, TRUNCATE_SIGMA)
     return Perturbation(**{n: float(v) for n, v in zip(names, 1.0 + sd * z, strict=True)})
+
+
+def true_air(air: AirBrakeParams, factor: float) -> AirBrakeParams:
+    """Every propagation time of F3.3 scaled by the true/nominal ``factor``."""
+    return replace(air, t_apply_s=air.t_apply_s * factor,
+                   t_apply_quickserv_s=air.t_apply_quickserv_s * factor,
+                   t_apply_emg_s=air.t_apply_emg_s * factor)
+
+
+def true_net_force_lbf(consist: Consist, p: Perturbation, v_mph: float, grade_pct: float,
+                       crv: float, shoe_lbf: float) -> float:
+    """F_NET - F_LOC of the true train (F3.5.2-F3.5.4) with the factors applied, lbf.
+
+    ``shoe_lbf`` is F_B,SHOE from the nominal F_B,NOM; the true brake force, friction, weight
+    (grade, curve, Davis) and resistance scale it as the module docstring says.
+    """
+    w_tons = consist.w_train_tons * p.weight
+    f_res = p.resistance * davis_resistance_lbf(w_tons, consist.n_axles_total, consist.n_locs,
+                                                consist.n_cars, v_mph)
+    f_brk = -shoe_lbf * p.brake_force * brake_shoe_cof(v_mph) * p.cof
+    return grade_force_lbf(w_tons, grade_pct) + curve_force_lbf(w_tons, crv) + f_res + f_brk
+
+
+def true_mass_slug(consist: Consist, p: Perturbation) -> float:
+    """m = W_TRAIN (lb) / g (F3.9), of the true train."""
+    return consist.w_train_tons * p.weight * k.LB_PER_TON / k.G_FTPS2

@@ -52,8 +52,8 @@ from typing import TYPE_CHECKING, Any, Final
 import numpy as np
 import pandas as pd
 
-from capacity.ptc import airbrake
 from capacity.ptc.airbrake import AirBrakeParams, AirBrakeState
+from capacity.ptc.batch import Physics, TrackSet, batch_profiles, shoe_schedule
 from capacity.ptc.consist import Consist
 from capacity.ptc.enforcement import Prediction, Target, decide, predict
 from capacity.ptc.learning import (
@@ -61,8 +61,6 @@ from capacity.ptc.learning import (
     Learned,
     LearningPlan,
     learn,
-    true_acceleration_ftps2,
-    true_air,
     uniform_grade_track,
 )
 from capacity.ptc.perturbation import (
@@ -71,16 +69,15 @@ from capacity.ptc.perturbation import (
     Perturbation,
     Spreads,
     draw_perturbation,
+    true_air,
 )
 from capacity.ptc.profile import (
-    BPP_PENALTY_RATE_PSI_S,
     DEFAULT_DT_S,
     DEFAULT_MAX_STEPS,
     FTPS_PER_MPH,
-    ProfilePoint,
-    advance,
+    BrakeApplication,
 )
-from capacity.ptc.track import TrackProfile
+from capacity.ptc.track import PiecewiseProfile, TrackProfile
 
 if TYPE_CHECKING:  # capacity.ptc.case imports capacity.study, which imports this module
     from capacity.ptc.case import PtcCase
@@ -117,26 +114,23 @@ def true_penalty_stop_ft(consist: Consist, profile: TrackProfile, head_ft: float
                          max_steps: int = DEFAULT_MAX_STEPS) -> float:
     """Where the true train stops after a penalty application made now (F3.9 physics), ft.
 
-    The same integration as :func:`capacity.ptc.profile.penalty_profile` (BPP -4 psi/s driving
-    :func:`airbrake.step`, :func:`advance` cut at v = 0), with the true parameters; +-inf if it
-    has not stopped after ``max_steps``.
+    The integration of :func:`capacity.ptc.profile.penalty_profile` (BPP -4 psi/s driving
+    :func:`airbrake.step`, cut at v = 0), with the true parameters: the air brake with the
+    perturbed propagation times, the forces with the factors (capacity.ptc.batch, one train);
+    +-inf if it has not stopped after ``max_steps``.  ``profile`` must be a PiecewiseProfile.
     """
     if v_mph == 0.0:
         return head_ft
-    air_true, bpp_cur = true_air(air, perturbation.t_apply), brake.brake_pipe.bpp_front_psi
-    f_b_true = consist.f_b_nom * perturbation.brake_force
-    shoe_lbf = airbrake.brake_shoe_force_lbf(f_b_true, brake.bcp_psi)
-    point = ProfilePoint(0.0, head_ft, v_mph, brake.bcp_psi)
-    for n in range(1, max_steps + 1):
-        a_ftps2 = true_acceleration_ftps2(consist, perturbation, profile, point, shoe_lbf,
-                                          direction)
-        point = advance(point, a_ftps2, dt_s, direction)
-        if point.v_mph == 0.0:
-            return point.x_ft
-        bpp_t = max(bpp_cur - BPP_PENALTY_RATE_PSI_S * n * dt_s, 0.0)  # F3.9
-        brake = airbrake.step(brake, bpp_t, None, dt_s, air_true)
-        shoe_lbf = airbrake.brake_shoe_force_lbf(f_b_true, brake.bcp_psi)
-    return direction * math.inf
+    if not isinstance(profile, PiecewiseProfile):
+        raise TypeError("the true train runs on a PiecewiseProfile")
+    p = perturbation
+    schedule = shoe_schedule(brake, true_air(air, p.t_apply), BrakeApplication.PENALTY, dt_s,
+                             max_steps)
+    physics = Physics.of([consist], weight=[p.weight], resistance=[p.resistance], cof=[p.cof],
+                         brake_force=[p.brake_force])
+    batch = batch_profiles(TrackSet.of([profile]), [0], physics, [head_ft], [v_mph], [schedule],
+                           [direction], dt_s, max_steps)
+    return float(batch.stop_ft[0])
 
 
 @dataclass(frozen=True, slots=True)
