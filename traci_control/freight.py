@@ -30,6 +30,7 @@ from __future__ import annotations
 import math
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
+from functools import lru_cache
 
 import numpy as np
 
@@ -67,8 +68,12 @@ from capacity.stock import BRAKE_PIPE_PSI, RollingStock
 from capacity.track import TrackDatabase
 from capacity.units import ft_to_m, m_to_ft, mph_to_mps, mps_to_mph
 
-#: Extra distance (ft) beyond the release threshold inside which every cycle predicts.
+#: Extra distance (ft) beyond the warning distance inside which every cycle predicts.
 NEAR_EXTRA_FT = 1000.0
+
+#: The F3.3 step is pure and its states repeat (a released, charged brake stays as it is):
+#: remembered, a steady train costs a lookup.
+brake_step = lru_cache(maxsize=1 << 16)(airbrake.step)
 
 
 @dataclass(frozen=True, slots=True)
@@ -266,8 +271,8 @@ class FreightLoop:
         train.v_mph = v_new / FTPS_PER_MPH
         train.bpp_head_psi = head_bpp_psi(train.engineer.handling, train.bpp_head_psi,
                                           BRAKE_PIPE_PSI, dt, rules)
-        train.brake_true = airbrake.step(train.brake_true, train.bpp_head_psi, None, dt,
-                                         train.air_true)
+        train.brake_true = brake_step(train.brake_true, train.bpp_head_psi, None, dt,
+                                      train.air_true)
         train.brake = (train.brake_true if train.air_true == train.air
-                       else airbrake.step(train.brake, train.bpp_head_psi, None, dt, train.air))
+                       else brake_step(train.brake, train.bpp_head_psi, None, dt, train.air))
         return ft_to_m(max(dist_ft, 0.0)) / dt

@@ -308,13 +308,17 @@ def under_train(tracks: TrackSet, head_ft: FloatArray, dirs: FloatArray, length_
 
 def _advance(x: FloatArray, v_mph: FloatArray, a: FloatArray, dt_s: float, dirs: FloatArray,
              moving: NDArray[np.bool_]) -> tuple[FloatArray, FloatArray, NDArray[np.bool_]]:
-    """F3.9's step (``capacity.ptc.profile.advance``) for the moving trains; the rest hold."""
+    """F3.9's step (``capacity.ptc.profile.advance``) for the moving trains; the rest hold.
+
+    A moving train has v > 0, so one that stops in this step decelerates (a < 0) and covers
+    v tau / 2 = v^2 / (-2 a).
+    """
     v_fps = v_mph * FTPS_PER_MPH
     v_new = v_fps + a * dt_s
     stopped = moving & (v_new <= 0.0)
-    with np.errstate(divide="ignore", invalid="ignore"):
-        tau = np.where(v_fps > 0.0, v_fps / -a, 0.0)
-    dist = np.where(stopped, v_fps * tau / 2.0, v_fps * dt_s + a / 2.0 * dt_s**2)
-    x_out = np.where(moving, x + dirs * dist, x)
-    v_out = np.where(moving & ~stopped, v_new / FTPS_PER_MPH, np.where(moving, 0.0, v_mph))
+    dist = v_fps * dt_s + a * (dt_s * dt_s / 2.0)
+    if stopped.any():
+        dist = np.where(stopped, v_fps * v_fps / np.where(stopped, -2.0 * a, 1.0), dist)
+    x_out = x + dirs * dist * moving
+    v_out = np.where(moving & ~stopped, v_new, 0.0) / FTPS_PER_MPH
     return x_out, v_out, stopped
