@@ -20,7 +20,8 @@ from capacity.ptc.batch import Physics, TrackSet, batch_profiles, shoe_schedule
 from capacity.ptc.case import PtcCase, load_ptc_case
 from capacity.ptc.perturbation import Perturbation
 from capacity.ptc.profile import BrakeApplication, emergency_profile, penalty_profile
-from capacity.ptc.validation import true_penalty_stop_ft, uniform_grade_track
+from capacity.ptc.track import uniform_grade_track
+from capacity.ptc.validation import true_penalty_stop_ft
 
 STUDIES = Path(__file__).resolve().parents[1] / "studies" / "ptc"
 CASES = [load_ptc_case(STUDIES / f"{n}.toml")

@@ -12,7 +12,8 @@ Each step, for the freight trains of every direction together (000_57929f3360112
    warned or enforced before the next cycle (the stop distance grows more slowly than the
    train runs unless it accelerates faster than v / (dD/dv), about 0.17 m/s^2 at 50 mph for
    a freight train, far above what it can); its prediction is refreshed every
-   ``far_cycle_s``.  Trains braking or enforced predict every cycle.
+   ``far_cycle_s``.  Trains braking or enforced predict every cycle, and whenever some train
+   predicts, every moving train toward an MA joins the same pass (it costs little more).
 2. **Enforcement (F3.2)**: margin < 0 at speed enforces a penalty application (latched until
    the stop, :func:`capacity.ptc.enforcement.next_mode`); the emergency prediction reaching the
    MA escalates.  Overspeed by ``overspeed_enforce_mph`` also enforces (our addition: the
@@ -161,7 +162,7 @@ class FreightLoop:
     # --- 1. prediction --------------------------------------------------------------------
 
     def _due(self, train: FreightTrain, inp: FreightInput, time_s: float) -> bool:
-        if inp.hold or train.v_mph == 0.0 or inp.ma_m == math.inf:
+        if not _predictable(train, inp):
             return False
         if train.mode is not EnforcementMode.MONITORING or train.engineer.handling in (
                 Handling.BRAKE, Handling.SPEED_BRAKE):
@@ -174,9 +175,11 @@ class FreightLoop:
 
     def _predict(self, trains: Sequence[FreightTrain], inputs: Sequence[FreightInput],
                  time_s: float) -> None:
-        due = [n for n, (t, i) in enumerate(zip(trains, inputs, strict=True))
-               if self._due(t, i, time_s)]
-        for n, (train, inp) in enumerate(zip(trains, inputs, strict=True)):
+        pairs = list(zip(trains, inputs, strict=True))
+        due = [n for n, (t, i) in enumerate(pairs) if self._due(t, i, time_s)]
+        if due:  # the pass runs anyway: every moving train toward an MA rides along
+            due = [n for n, (t, i) in enumerate(pairs) if _predictable(t, i)]
+        for n, (train, inp) in enumerate(pairs):
             if n not in due:
                 self._standing_margin(train, inp)
         if not due:
@@ -276,3 +279,8 @@ class FreightLoop:
         train.brake = (train.brake_true if train.air_true == train.air
                        else brake_step(train.brake, train.bpp_head_psi, None, dt, train.air))
         return ft_to_m(max(dist_ft, 0.0)) / dt
+
+
+def _predictable(train: FreightTrain, inp: FreightInput) -> bool:
+    """Moving toward a finite MA: a penalty prediction means something."""
+    return not inp.hold and train.v_mph > 0.0 and inp.ma_m < math.inf

@@ -8,8 +8,7 @@ makes service applications and the onboard runs the state machines of
 F3.3 model (nominal parameters) for F3.7 (F3.3.1 BPP_FRONT/REAR/SET, estimated ARP_EQU); the
 true speed, the *estimated* BCP, state and BPP_RED, and the nominal F_GRD, F_CRV, F_RES,
 COF_SHOE,WHEEL and mass (F3.5) for F3.8.  :func:`learn` returns the adapted T_APPLY and F_B,NOM
-(None if not produced).  The true-train step of the harness (:func:`true_acceleration_ftps2`
-on the forces of :mod:`capacity.ptc.perturbation`, :func:`uniform_grade_track`) lives here.
+(None if not produced).  The true train's physics is :mod:`capacity.ptc.perturbation`'s.
 
 Choices (ours; the spec gives the adaptions, not the runs that feed them):
 
@@ -80,13 +79,13 @@ from capacity.ptc.forces import (
     grade_force_lbf,
 )
 from capacity.ptc.offset import TrainTypeName
-from capacity.ptc.perturbation import Perturbation, true_air, true_mass_slug, true_net_force_lbf
+from capacity.ptc.perturbation import Perturbation, true_acceleration_ftps2, true_air
 from capacity.ptc.profile import BPP_PENALTY_RATE_PSI_S, DEFAULT_DT_S, ProfilePoint, advance
 from capacity.ptc.track import (
-    PiecewiseProfile,
     TrackProfile,
     average_curvature_deg_per_100ft,
     average_grade_pct,
+    uniform_grade_track,
 )
 from capacity.units import lbf_to_n, mph_to_mps, mps_to_mph, n_to_lbf
 
@@ -101,38 +100,13 @@ __all__ = [
     "PropagationResult",
     "balancing_grade_pct",
     "learn",
-    "true_acceleration_ftps2",
     "true_air",
-    "uniform_grade_track",
 ]
 
 #: t_INIT of the true train as a fraction of its T_APPLY (our guess, module docstring).
 T_INIT_FRACTION: Final = 0.25
 #: Iterations after the release, so that the F3.3.1 three-sample average sees it (F3.3.1).
 RELEASE_STEPS: Final = 3
-
-
-# --- true-train physics (shared with capacity.ptc.validation) ---------------------------------
-def uniform_grade_track(grade_pct: float) -> PiecewiseProfile:
-    """A tangent track of constant %Grd (positive uphill in +x), extended both ways (F3.4.1).
-
-    >>> round(average_grade_pct(uniform_grade_track(-0.7), 5000.0, -1000.0), 12)
-    -0.7
-    """
-    return PiecewiseProfile(((0.0, 0.0), (k.PERCENT, grade_pct)))
-
-
-def true_acceleration_ftps2(consist: Consist, p: Perturbation, profile: TrackProfile,
-                            point: ProfilePoint, shoe_lbf: float, direction: int) -> float:
-    """a = F_NET / m (F3.5, F3.9) of the true train, ft/s^2 along the travel; F_LOC = 0.
-
-    ``shoe_lbf`` is F_B,SHOE of the nominal F_B,NOM; the true brake force factor applies here.
-    """
-    tail_ft = point.x_ft - direction * consist.length_ft
-    grade = average_grade_pct(profile, point.x_ft, tail_ft)
-    crv = average_curvature_deg_per_100ft(profile, point.x_ft, tail_ft)
-    f_net = true_net_force_lbf(consist, p, point.v_mph, grade, crv, shoe_lbf)
-    return f_net / true_mass_slug(consist, p)
 
 
 # --- plan, EOT model, result ------------------------------------------------------------------

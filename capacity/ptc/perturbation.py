@@ -35,6 +35,8 @@ from capacity.ptc.forces import (
     davis_resistance_lbf,
     grade_force_lbf,
 )
+from capacity.ptc.profile import ProfilePoint
+from capacity.ptc.track import TrackProfile, average_curvature_deg_per_100ft, average_grade_pct
 
 #: Truncation of the normal draws, in standard deviations (our choice).
 TRUNCATE_SIGMA: Final = 3.0
@@ -125,3 +127,16 @@ def true_net_force_lbf(consist: Consist, p: Perturbation, v_mph: float, grade_pc
 def true_mass_slug(consist: Consist, p: Perturbation) -> float:
     """m = W_TRAIN (lb) / g (F3.9), of the true train."""
     return consist.w_train_tons * p.weight * k.LB_PER_TON / k.G_FTPS2
+
+
+def true_acceleration_ftps2(consist: Consist, p: Perturbation, profile: TrackProfile,
+                            point: ProfilePoint, shoe_lbf: float, direction: int) -> float:
+    """a = F_NET / m (F3.5, F3.9) of the true train at a profile point, ft/s^2; F_LOC = 0.
+
+    Grade and curvature under the train there (F3.4); ``shoe_lbf`` as true_net_force_lbf.
+    """
+    tail_ft = point.x_ft - direction * consist.length_ft
+    grade = average_grade_pct(profile, point.x_ft, tail_ft)
+    crv = average_curvature_deg_per_100ft(profile, point.x_ft, tail_ft)
+    f_net = true_net_force_lbf(consist, p, point.v_mph, grade, crv, shoe_lbf)
+    return f_net / true_mass_slug(consist, p)

@@ -207,3 +207,12 @@ class PiecewiseProfile:
             for c in db.curvature_sections
         )
         return cls(points, curves)
+
+
+def uniform_grade_track(grade_pct: float) -> PiecewiseProfile:
+    """A tangent track of constant %Grd (positive uphill in +x), extended both ways (F3.4.1).
+
+    >>> round(average_grade_pct(uniform_grade_track(-0.7), 5000.0, -1000.0), 12)
+    -0.7
+    """
+    return PiecewiseProfile(((0.0, 0.0), (PERCENT, grade_pct)))

@@ -61,7 +61,6 @@ from capacity.ptc.learning import (
     Learned,
     LearningPlan,
     learn,
-    uniform_grade_track,
 )
 from capacity.ptc.perturbation import (
     DEFAULT_SPREADS,
@@ -77,7 +76,7 @@ from capacity.ptc.profile import (
     FTPS_PER_MPH,
     BrakeApplication,
 )
-from capacity.ptc.track import PiecewiseProfile, TrackProfile
+from capacity.ptc.track import PiecewiseProfile, TrackProfile, uniform_grade_track
 
 if TYPE_CHECKING:  # capacity.ptc.case imports capacity.study, which imports this module
     from capacity.ptc.case import PtcCase
