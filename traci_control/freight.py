@@ -12,8 +12,8 @@ Each step, for the freight trains of every direction together (000_57929f3360112
    warned or enforced before the next cycle (the stop distance grows more slowly than the
    train runs unless it accelerates faster than v / (dD/dv), about 0.17 m/s^2 at 50 mph for
    a freight train, far above what it can); its prediction is refreshed every
-   ``far_cycle_s``.  Trains braking or enforced predict every cycle, and whenever some train
-   predicts, every moving train toward an MA joins the same pass (it costs little more).
+   ``far_cycle_s``.  Trains braking or enforced predict every cycle.  (Letting every train
+   join any pass that runs anyway costs more: a pass lasts as long as its longest stop.)
 2. **Enforcement (F3.2)**: margin < 0 at speed enforces a penalty application (latched until
    the stop, :func:`capacity.ptc.enforcement.next_mode`); the emergency prediction reaching the
    MA escalates.  Overspeed by ``overspeed_enforce_mph`` also enforces (our addition: the
@@ -177,8 +177,6 @@ class FreightLoop:
                  time_s: float) -> None:
         pairs = list(zip(trains, inputs, strict=True))
         due = [n for n, (t, i) in enumerate(pairs) if self._due(t, i, time_s)]
-        if due:  # the pass runs anyway: every moving train toward an MA rides along
-            due = [n for n, (t, i) in enumerate(pairs) if _predictable(t, i)]
         for n, (train, inp) in enumerate(pairs):
             if n not in due:
                 self._standing_margin(train, inp)
