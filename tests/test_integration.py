@@ -3,13 +3,14 @@
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, replace
+from dataclasses import replace
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 import pandas as pd
 import pytest
+from fixed_authority import FixedAuthority
 
 from capacity.cli import main
 from capacity.engine import Engine, run_study
@@ -19,7 +20,7 @@ from capacity.runspec import RunSpec, run_spec, sbd_of
 from capacity.runstore import RunStore
 from capacity.study import QUICKSTART, Study
 from capacity.sweep import plans_of
-from traci_control.schemes import FixedBlock, FloatArray
+from traci_control.schemes import FixedBlock
 from traci_control.simulation import Simulation, make_scheme, run, sumo_session
 
 pytestmark = pytest.mark.integration
@@ -43,16 +44,6 @@ def make_study(*, spacing_m: float = 3000.0, n_stations: int = 2, stopping: bool
 def spec_for(study: Study, kind: str, headway_s: float, trains: int | None = None) -> RunSpec:
     plan = next(p for p in plans_of(study) if p.kind == kind)
     return run_spec(study, plan, headway_s, trains)
-
-
-@dataclass(frozen=True)
-class FixedAuthority:
-    """A signalling scheme that grants every train the same fixed end of authority."""
-
-    ma_m: float
-
-    def authorities_m(self, fronts_m: FloatArray, tails_m: FloatArray) -> FloatArray:
-        return np.full_like(fronts_m, self.ma_m)
 
 
 def drive_to_fixed_ma(spec: RunSpec, ma_offset_m: float, steps: int) -> tuple[list[float], float]:

@@ -111,7 +111,7 @@ def test_schedule_of_a_charged_brake_is_cached_and_settles() -> None:
     assert all(y >= x for x, y in itertools.pairwise(a))  # a penalty only applies
 
 
-def test_take_selects_rows() -> None:
-    phys = Physics.of([c.consist for c in CASES])
-    picked = phys.take([3, 0, 3])
-    assert picked.w_tons.tolist() == [phys.w_tons[3], phys.w_tons[0], phys.w_tons[3]]
+def test_concat_keeps_rows_in_order() -> None:
+    rows = [Physics.of([c.consist], weight=[1.0 + i]) for i, c in enumerate(CASES)]
+    joined = Physics.concat([rows[3], rows[0], rows[3]])
+    assert joined.w_tons.tolist() == [rows[3].w_tons[0], rows[0].w_tons[0], rows[3].w_tons[0]]

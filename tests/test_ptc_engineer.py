@@ -15,6 +15,7 @@ import pytest
 from capacity.ptc.driving import (
     PtcSetup,
     Throttle,
+    learned_onboard,
     locomotive_force_lbf,
     penalty_separation_m,
     ptc_consist,
@@ -189,3 +190,14 @@ def test_reaction_times_are_seeded_and_log_normal() -> None:
     draws = np.array([setup.draw_reaction_s(rng) for _ in range(4000)])
     assert np.median(draws) == pytest.approx(4.0, rel=0.05)
     assert PtcSetup(reaction_log_sd=0.0).draw_reaction_s(rng) == 4.0
+
+
+@pytest.mark.parametrize("name", ["unit-freight", "manifest-freight", "intermodal-freight"])
+def test_learned_onboard_adapts_to_the_true_train(name: str) -> None:
+    """F3.8 finds the weaker brake, F3.7 the slower brake pipe; a nominal train is unchanged."""
+    consist, loaded = ptc_consist(BUILT_IN_STOCK[name]())
+    same, air = learned_onboard(consist, loaded, Perturbation())
+    assert same is consist and air.t_apply_s == pytest.approx(consist.t_apply)
+    adapted, air = learned_onboard(consist, loaded, Perturbation(brake_force=0.9, t_apply=1.2))
+    assert adapted.f_b_nom == pytest.approx(0.9 * consist.f_b_nom, rel=0.02)
+    assert air.t_apply_s == pytest.approx(1.2 * consist.t_apply, rel=0.01)

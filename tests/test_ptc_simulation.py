@@ -9,13 +9,13 @@ from typing import Any
 
 import numpy as np
 import pytest
+from fixed_authority import FixedAuthority
 
 from capacity.cli import main
 from capacity.ptc.engineer import Handling
 from capacity.runspec import RunSpec, run_spec
 from capacity.study import Study
 from capacity.sweep import plans_of
-from traci_control.schemes import FloatArray
 from traci_control.simulation import Simulation, run, sumo_session
 
 pytestmark = pytest.mark.integration
@@ -62,16 +62,6 @@ def test_close_freight_trains_follow_without_overrun(kind: str) -> None:
     assert records.ptc_predictions > 0 and records.ptc_enforcements == 0
 
 
-class FixedAuthority:
-    """Every train gets the same end of authority."""
-
-    def __init__(self, ma_m: float) -> None:
-        self.ma_m = ma_m
-
-    def authorities_m(self, fronts_m: FloatArray, tails_m: FloatArray) -> FloatArray:
-        return np.full_like(fronts_m, self.ma_m)
-
-
 def drive_to(spec: RunSpec, ma_offset_m: float, steps: int) -> tuple[Simulation, float, list]:
     """One freight train toward a fixed MA; the simulation, the MA and (front, v, handling)."""
     with sumo_session(spec) as tracks:
@@ -102,6 +92,23 @@ def test_inattentive_engineer_is_stopped_short_by_ptc_enforcement() -> None:
     assert 20.0 < short_m < 200.0  # the offset: 200-400 ft for an intermodal at 40-50 mph
 
 
+F2_SPREADS = {"brake_force": 0.075, "cof": 0.05, "t_apply": 0.1, "weight": 0.03,
+              "resistance": 0.15}
+
+
+@pytest.mark.parametrize("seed", [1, 2, 3])
+def test_adapted_ptc_stops_scattered_true_trains_short(seed: int) -> None:
+    """True trains scattered as in the F2 harness, an engineer who never reacts: the PTC, with
+    the F3.7/F3.8 adaptions learned on each train (learned_onboard), stops it short."""
+    study = freight_study({"reaction_median_s": 10_000.0, "reaction_log_sd": 0.0,
+                           "spreads": F2_SPREADS})
+    spec = dataclasses.replace(spec_for(study, "fixed-block", 600.0, trains=1), seed=seed)
+    sim, ma_m, trace = drive_to(spec, 6000.0, 900)
+    assert sim.controller.freight is not None and sim.controller.freight.enforcements == 1
+    assert trace[-1][1] == 0.0
+    assert 0.0 < ma_m - trace[-1][0] < 250.0
+
+
 def test_true_braking_is_the_air_brake_not_a_constant_rate() -> None:
     """Deceleration builds up as the brake pipe propagates (F3.3), unlike SUMO's decel."""
     study = freight_study({"reaction_median_s": 10_000.0, "reaction_log_sd": 0.0})
@@ -114,9 +121,7 @@ def test_true_braking_is_the_air_brake_not_a_constant_rate() -> None:
 
 def test_perturbed_true_trains_are_seeded() -> None:
     """With the F2 spreads the same seed gives the same run; the spreads change it."""
-    spreads = {"brake_force": 0.075, "cof": 0.05, "t_apply": 0.1, "weight": 0.03,
-               "resistance": 0.15}
-    study = freight_study({"spreads": spreads})
+    study = freight_study({"spreads": F2_SPREADS})
     a, b = (run(spec_for(study, "moving-block-ptc", 90.0)) for _ in range(2))
     assert a.run_times == b.run_times and a.approaches == b.approaches
     nominal = run(spec_for(freight_study(), "moving-block-ptc", 90.0))

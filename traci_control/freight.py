@@ -4,8 +4,10 @@ Used by traci_control.controller when the run has ``[ptc]`` (capacity.ptc.drivin
 Each step, for the freight trains of every direction together (000_57929f3360112d3d.txt):
 
 1. **Prediction (F3.2.6)**: the penalty profile of every train whose prediction is due, in one
-   vectorised pass (capacity.ptc.batch), from the PTC's *estimated* air brake (F3.3, nominal
-   T_APPLY) and the train's speed; the stop target is the MA.  The margin is
+   vectorised pass (capacity.ptc.batch), from the PTC's *estimated* air brake (F3.3) and the
+   train's speed; the stop target is the MA.  The PTC's F_B,NOM and T_APPLY are those its
+   F3.7/F3.8 adaptions learned on the true train before it entered the line
+   (capacity.ptc.driving.learned_onboard; the nominal ones for a nominal train).  The margin is
    MA - predicted stop - target offset (F3.10).  A train in PENALTY also gets its emergency
    profile (F3.2.7).  Reuse between cycles: a train under power whose last margin, reduced by
    twice the distance run since, stays beyond the warning distance + NEAR_EXTRA_FT cannot be
@@ -50,6 +52,7 @@ from capacity.ptc.driving import (
     POWER,
     PtcSetup,
     Throttle,
+    learned_onboard,
     locomotive_force_lbf,
     ptc_consist,
 )
@@ -95,10 +98,10 @@ class FreightTrain:
 
     vehicle_id: str
     track: int
-    train_type: int
-    consist: Consist
+    consist: Consist  # the true train's nominal consist
     offset: OffsetConsist
-    air: AirBrakeParams  # nominal, the PTC's
+    physics: Physics  # the PTC's prediction inputs (adapted F_B,NOM), one row
+    air: AirBrakeParams  # the PTC's (adapted T_APPLY)
     air_true: AirBrakeParams
     truth: Perturbation
     reaction_s: float
@@ -123,7 +126,6 @@ class FreightLoop:
         self._trackset = TrackSet.of([PiecewiseProfile.from_track_database(t)
                                       for t in tracks.values()])
         self._types = [ptc_consist(s) for s in mix]
-        self._physics = Physics.of([c for c, _ in self._types])
         self._setup, self._rng, self._dt_s = setup, rng, dt_s
         self._trains: dict[str, FreightTrain] = {}
         self.enforcements = 0
@@ -133,12 +135,13 @@ class FreightLoop:
     def admit(self, vehicle_id: str, direction: str, train_type: int) -> None:
         consist, loaded = self._types[train_type]
         truth = self._setup.draw_perturbation(self._rng)
-        air = AirBrakeParams.from_t_apply(consist.t_apply, consist.n_cars)
-        air_true = true_air(air, truth.t_apply)
+        nominal_air = AirBrakeParams.from_t_apply(consist.t_apply, consist.n_cars)
+        onboard, air = learned_onboard(consist, loaded, truth)
         charged = AirBrakeState.charged(BRAKE_PIPE_PSI)
         self._trains[vehicle_id] = FreightTrain(
-            vehicle_id, self._directions[direction], train_type, consist,
-            offset_consist(consist, loaded=loaded, power=POWER), air, air_true, truth,
+            vehicle_id, self._directions[direction], consist,
+            offset_consist(consist, loaded=loaded, power=POWER), Physics.of([onboard]), air,
+            true_air(nominal_air, truth.t_apply), truth,
             self._setup.draw_reaction_s(self._rng), charged, charged)
 
     def forget(self, vehicle_id: str) -> None:
@@ -207,8 +210,7 @@ class FreightLoop:
                   application: BrakeApplication) -> BatchProfiles:
         schedules = [shoe_schedule(t.brake, t.air, application, self._dt_s) for t in trains]
         return batch_profiles(
-            self._trackset, [t.track for t in trains],
-            self._physics.take([t.train_type for t in trains]),
+            self._trackset, [t.track for t in trains], Physics.concat([t.physics for t in trains]),
             [m_to_ft(i.front_m) for i in inputs], [t.v_mph for t in trains], schedules,
             dt_s=self._dt_s)
 

@@ -175,10 +175,11 @@ class Physics:
             cof=arr(cof),
         )
 
-    def take(self, indices: Sequence[int]) -> Physics:
-        """The trains at ``indices`` (repeats allowed), e.g. one row per train type."""
-        idx = np.asarray(indices, dtype=np.int64)
-        return Physics(*(getattr(self, f)[idx] for f in self.__dataclass_fields__))
+    @classmethod
+    def concat(cls, parts: Sequence[Physics]) -> Physics:
+        """The trains of ``parts`` in order, e.g. one row per train kept between cycles."""
+        return cls(*(np.concatenate([getattr(p, f) for p in parts])
+                     for f in cls.__dataclass_fields__))
 
     def terms(self) -> _Terms:
         """The per-train coefficients of F3.5's forces over m, computed once per batch."""

@@ -21,14 +21,17 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from capacity.ptc.airbrake import AirBrakeParams, AirBrakeState
+from capacity.ptc.case import PtcCase, TargetSpec
 from capacity.ptc.consist import Consist, Locomotive, LocomotiveStatus, TrainType
 from capacity.ptc.enforcement import offset_consist
 from capacity.ptc.engineer import EngineerRules, Handling
+from capacity.ptc.learning import learn
 from capacity.ptc.offset import PowerConfiguration, target_offset_ft
 from capacity.ptc.perturbation import Perturbation, Spreads, draw_perturbation
 from capacity.ptc.profile import FTPS_PER_MPH, penalty_profile
 from capacity.ptc.track import PiecewiseProfile
 from capacity.ptc.traction import dynamic_brake_capacity_lbf, tractive_effort_lbf
+from capacity.ptc.validation import adapted_case
 from capacity.stock import (
     BRAKE_PIPE_PSI,
     LOCO_AXLES,
@@ -130,3 +133,27 @@ def penalty_separation_m(stock: RollingStock, speed_mps: float) -> float:
                               air)
     oc = offset_consist(consist, loaded=loaded, power=POWER)
     return ft_to_m(profile.stop_ft + target_offset_ft(oc, v_mph, 0.0))
+
+
+#: EOT pressure of the trains' learning phase (a 4 psi gradient along the brake pipe).
+LEARNING_EOT_PSI = 86.0
+
+
+def learned_onboard(consist: Consist, loaded: bool, truth: Perturbation
+                    ) -> tuple[Consist, AirBrakeParams]:
+    """The PTC's consist and air-brake parameters after the F3.7/F3.8 adaptions on ``truth``.
+
+    The learning phase of the F2 harness (capacity.ptc.learning.learn: two 12 psi service
+    applications, an EOT reading) stands for the adaptions a train's PTC makes in service
+    before it reaches the study line; the adapted F_B,NOM and T_APPLY replace the nominal
+    ones where produced (capacity.ptc.validation.adapted_case).  The nominal train learns
+    nothing new and is returned unchanged.
+    """
+    air = AirBrakeParams.from_t_apply(consist.t_apply, consist.n_cars)
+    if truth.is_nominal:
+        return consist, air
+    case = PtcCase("learning", consist, PiecewiseProfile(((0.0, 0.0),)), 0.0, 0.0,
+                   AirBrakeState.charged(BRAKE_PIPE_PSI, LEARNING_EOT_PSI), air,
+                   (TargetSpec(1.0e6),), loaded, POWER, train_type_key=consist.train_type.key)
+    onboard = adapted_case(case, learn(case, truth))
+    return onboard.consist, onboard.air
