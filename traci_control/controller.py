@@ -186,8 +186,8 @@ class Controller:
             trains = [t for t in self._trains.values() if t.direction == direction]
             if trains:
                 freight += self._control_direction(direction, trains, observed, time_s)
-        if freight:
-            self._drive_freight(freight, time_s)
+        if freight and self._freight is not None:
+            self._drive_freight(self._freight, freight, time_s)
 
     def _control_direction(
         self,
@@ -216,13 +216,13 @@ class Controller:
             )
         return freight
 
-    def _drive_freight(self, rows: list[tuple[ControlledTrain, float, float, float]],
+    def _drive_freight(self, loop: FreightLoop,
+                       rows: list[tuple[ControlledTrain, float, float, float]],
                        time_s: float) -> None:
         """Advance every freight train's operating state, then the PTC freight loop."""
-        assert self._freight is not None
         rules, inputs = self._rules, []
         for train, front_m, tail_m, ma_m in rows:
-            speed = self._freight.speed_mps(train.vehicle_id)
+            speed = loop.speed_mps(train.vehicle_id)
             train.front_m, train.speed_mps = front_m, speed
             train.state, events = advance(train.state, front_m, speed, time_s, rules.dt_s,
                                           self._stops[train.direction], rules.stopping,
@@ -233,10 +233,10 @@ class Controller:
             inputs.append(FreightInput(train.vehicle_id, front_m, tail_m, ma_m, limit,
                                        train.state.phase is Phase.DWELLING))
             train.ma_m, train.permitted_mps = ma_m, math.inf
-        speeds = self._freight.step(inputs, time_s)
+        speeds = loop.step(inputs, time_s)
         for (train, front_m, tail_m, ma_m), inp, speed in zip(rows, inputs, speeds, strict=True):
             binding = (ma_m < math.inf and train.state.moving
-                       and self._freight.handling(train.vehicle_id) in BRAKING)
+                       and loop.handling(train.vehicle_id) in BRAKING)
             self._record_margin(train, binding, ma_m - front_m, train.speed_mps, time_s)
             if self.trajectories is not None:
                 self.trajectories.append((train.vehicle_id, train.direction, time_s, front_m,

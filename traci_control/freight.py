@@ -198,7 +198,8 @@ class FreightLoop:
             train.predicted_ma_ft = ma_ft
 
     def _standing_margin(self, train: FreightTrain, inp: FreightInput) -> None:
-        """Without a fresh prediction: the last margin less the distance run (ft)."""
+        """Without a fresh prediction: a standing train's distance to its MA (ft); a moving one
+        keeps its last prediction's margin (it is far from its MA, beyond any warning)."""
         if inp.ma_m == math.inf:
             train.margin_ft = math.inf
         elif train.v_mph == 0.0 or inp.hold:

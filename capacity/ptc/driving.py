@@ -1,4 +1,4 @@
-"""A PTC freight train in the simulation: its consist, its true physics and its engineer's force.
+"""A PTC freight train in the simulation: its consist, its PTC's adaptions, its engineer's force.
 
 What a capacity run needs besides the algorithm itself (000_57929f3360112d3d.txt):
 
@@ -7,10 +7,12 @@ What a capacity run needs besides the algorithm itself (000_57929f3360112d3d.txt
   with L_TRAIN the simulated length and every locomotive at the head end, in run.
 - :class:`PtcSetup` is what a study's ``[ptc]`` table resolves to: the engineer's rules
   (:mod:`capacity.ptc.engineer`), the true-train perturbation spreads of the F2 harness
-  (``capacity.ptc.validation.Spreads``; all zero, the default, makes the true train the
+  (``capacity.ptc.perturbation.Spreads``; all zero, the default, makes the true train the
   nominal one) and the engineer's reaction-time distribution (log-normal).
+- :func:`learned_onboard` is what the train's PTC believes after its F3.7/F3.8 adaptions.
 - :func:`locomotive_force_lbf` is the engineer's throttle or dynamic brake on top of the true
   train's F_NET (capacity.ptc.perturbation.true_net_force_lbf, the F2 harness's physics).
+- :func:`penalty_separation_m` is the moving-block "SBD" of a PTC freight train.
 """
 
 from __future__ import annotations
