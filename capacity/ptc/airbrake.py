@@ -1,5 +1,6 @@
 """Update Air Brake System Status, TTCI PBEA v3.3 F3.3 (F3.3.2-F3.3.5; F3.3.1 is ``brake_pipe``).
 
+The pressure formulas are :mod:`capacity.ptc.air_pressures` (re-exported here).
 One call of :func:`step` is one pass through Figure F3: process the BPP samples (F3.3.1),
 determine the brake system state and ``ARP_RATE`` (F3.3.2, Figures F5-F13), advance the average
 auxiliary reservoir pressure (F3.3.3), set the average brake cylinder pressure (F3.3.4).  The
@@ -47,12 +48,22 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field, replace
-from enum import Enum
 from typing import Final
 
 from capacity.ptc import brake_pipe
+from capacity.ptc.air_pressures import BCP_CONTROL_PSI as BCP_CONTROL_PSI
+from capacity.ptc.air_pressures import BrakeSystemState as BrakeSystemState
+from capacity.ptc.air_pressures import arp_cur_emergency_psi as arp_cur_emergency_psi
+from capacity.ptc.air_pressures import arp_equ_emergency_psi as arp_equ_emergency_psi
+from capacity.ptc.air_pressures import arp_equ_service_psi as arp_equ_service_psi
+from capacity.ptc.air_pressures import average_bcp_psi as average_bcp_psi
+from capacity.ptc.air_pressures import bcp_formula_psi as bcp_formula_psi
+from capacity.ptc.air_pressures import brake_shoe_force_lbf as brake_shoe_force_lbf
+from capacity.ptc.air_pressures import brake_shoe_force_n as brake_shoe_force_n
+from capacity.ptc.air_pressures import limit_arp_psi as limit_arp_psi
+from capacity.ptc.air_pressures import rigging_efficiency as rigging_efficiency
 from capacity.ptc.brake_pipe import BrakePipeState
-from capacity.units import pa_to_psi, psi_to_pa
+from capacity.units import psi_to_pa
 
 # --- F3.3 parameter initialisation ---
 T_QUICKSERV_PER_T_APPLY: Final = 0.2333  # F3.3: T_APPLY,QUICKSERV = 0.2333 T_APPLY + 4.0314 s
@@ -63,40 +74,10 @@ BPP_RATE_APPLY_PSI_S: Final = -1.0  # F3.3.2: BPP_RATE < -1 psi/s detects an app
 BPP_RATE_RELEASE_PSI_S: Final = 1.0  # F3.3.2: BPP_RATE > 1 psi/s detects a release
 BPP_RATE_EMERGENCY_PSI_S: Final = -15.0  # F3.3.2: <= -15 (Figure F12), < -15 (applying service)
 BPP_STEP_PSI: Final = 3.0  # F3.3.2: BPP_RED > 3, |BPP_FRONT - BPP_HOLD| > 3 psi
-# --- F3.3.2 Boyle's law, ER : AR : BC volumes 3.5 : 2.5 : 1 ---
-V_ER: Final = 3.5  # F3.3.2.7: emergency reservoir
-V_AR: Final = 2.5  # F3.3.2.7: auxiliary reservoir
-V_BC: Final = 1.0  # F3.3.2.7: brake cylinder
 # --- F3.3.2.9 ARP rate of change ---
 QUICKSERV_DROP_PSI: Final = 10.0  # F3.3.2.9: quick service takes the first 10 psi
 CHARGE_INITIAL_S: Final = (0.27, 33.52)  # F3.3.2.9: 0.27 N_CARS + 33.52 s
 CHARGE_FINAL_S: Final = (0.03164, 6.16, 90.96)  # F3.3.2.9: 0.03164 N^2 + 6.16 N + 90.96 s
-# --- F3.3.4 average brake cylinder pressure ---
-BCP_EMG_PER_ARP: Final = 6.0  # F3.3.4: BCP = 6 (ARP_REF - ARP_CUR)
-BCP_SERVICE_SLOPE: Final = 3.127  # F3.3.4: BCP = 3.127 (ARP_REF - ARP_CUR) - 9.9
-BCP_SERVICE_OFFSET_PSI: Final = 9.9  # F3.3.4
-BCP_SERVICE_SLOPE_LOW: Final = 1.579  # F3.3.4: BCP = 1.579 (ARP_REF - ARP_CUR)
-# --- F3.3.5 brake shoe force ---
-BCP_CONTROL_PSI: Final = 64.0  # F3.3.5: control pressure of F_B,NOM
-RIGGING_MIN_BCP_PSI: Final = 8.0  # F3.3.5: Eff = 0 below 8 psi
-RIGGING_EFF_MAX: Final = 1.14  # F3.3.5: Eff = 1.14 - 8.97 / BCP
-RIGGING_EFF_PSI: Final = 8.97  # F3.3.5
-
-
-class BrakeSystemState(Enum):
-    """The six brake system states of TTCI PBEA v3.3 F3.3.2 (Figure F5)."""
-
-    FULLY_CHARGED = "fully charged"
-    APPLYING_SERVICE = "applying service"
-    APPLYING_EMERGENCY = "applying emergency"
-    HOLDING_SERVICE = "holding service application"
-    HOLDING_EMERGENCY = "holding emergency application"
-    CHARGING = "charging"
-
-
-_RELEASED: Final = frozenset({BrakeSystemState.FULLY_CHARGED, BrakeSystemState.CHARGING})
-_EMERGENCY: Final = frozenset({BrakeSystemState.APPLYING_EMERGENCY,
-                               BrakeSystemState.HOLDING_EMERGENCY})
 
 
 @dataclass(frozen=True, slots=True)
@@ -176,29 +157,6 @@ class AirBrakeState:
 def arp_nom_psi(bp: BrakePipeState) -> float:
     """``ARP_NOM = BPP_SET - BPP_DIFF / 2``, TTCI PBEA v3.3 F3.3.2 (psi)."""
     return bp.bpp_set_psi - bp.bpp_diff_psi / 2.0
-
-
-def arp_equ_service_psi(arp_cur: float, bcp: float) -> float:
-    """Service equalization by Boyle's law, TTCI PBEA v3.3 F3.3.2.7 (psi).
-
-    >>> round(arp_equ_service_psi(90.0, 0.0), 4)    # 2.5 * 90 / 3.5
-    64.2857
-    """
-    return (V_AR * arp_cur + V_BC * bcp) / (V_AR + V_BC)
-
-
-def arp_equ_emergency_psi(arp_cur: float, bcp: float, arp_nom: float) -> float:
-    """Emergency equalization with the ER at ``ARP_NOM``, TTCI PBEA v3.3 F3.3.2.7 (psi).
-
-    >>> round(arp_equ_emergency_psi(90.0, 0.0, 90.0), 4)    # (225 + 315) / 7
-    77.1429
-    """
-    return (V_AR * arp_cur + V_BC * bcp + V_ER * arp_nom) / (V_AR + V_BC + V_ER)
-
-
-def arp_cur_emergency_psi(arp_cur: float, arp_nom: float) -> float:
-    """AR combined with the ER, ``(2.5 ARP_CUR + 3.5 ARP_NOM) / 6``, TTCI PBEA v3.3 F3.3.2.7."""
-    return (V_AR * arp_cur + V_ER * arp_nom) / (V_AR + V_ER)
 
 
 def service_arp_rate_psi_s(
@@ -372,53 +330,6 @@ def determine_state(s: AirBrakeState, p: AirBrakeParams) -> AirBrakeState:
 
 
 # --- F3.3.3 - F3.3.5 --------------------------------------------------------------------------
-
-
-def limit_arp_psi(arp_cur: float, arp_equ: float, arp_nom: float) -> float:
-    """``ARP_EQU <= ARP_CUR <= ARP_NOM``, TTCI PBEA v3.3 F3.3.3 (upper limit wins if crossed)."""
-    return min(max(arp_cur, arp_equ), arp_nom)
-
-
-def bcp_formula_psi(state: BrakeSystemState, arp_drop_psi: float) -> float:
-    """F3.3.4 BCP for ``ARP_REF - ARP_CUR = arp_drop_psi``, before limits (psi).
-
-    >>> round(bcp_formula_psi(BrakeSystemState.HOLDING_SERVICE, 15.0), 3)   # 3.127 * 15 - 9.9
-    37.005
-    >>> round(bcp_formula_psi(BrakeSystemState.APPLYING_SERVICE, 5.0), 3)   # 1.579 * 5
-    7.895
-    """
-    if state in _RELEASED:
-        return 0.0
-    if state in _EMERGENCY:
-        return BCP_EMG_PER_ARP * arp_drop_psi
-    return max(BCP_SERVICE_SLOPE * arp_drop_psi - BCP_SERVICE_OFFSET_PSI,
-               BCP_SERVICE_SLOPE_LOW * arp_drop_psi)
-
-
-def average_bcp_psi(state: BrakeSystemState, arp_ref: float, arp_cur: float,
-                    arp_equ: float) -> float:
-    """Average BCP, TTCI PBEA v3.3 F3.3.4, held in ``[0, BCP at ARP_EQU]`` (psi)."""
-    limit = max(bcp_formula_psi(state, arp_ref - arp_equ), 0.0)
-    return min(max(bcp_formula_psi(state, arp_ref - arp_cur), 0.0), limit)
-
-
-def rigging_efficiency(bcp_psi: float) -> float:
-    """Relative brake rigging efficiency, TTCI PBEA v3.3 F3.3.5.
-
-    >>> rigging_efficiency(7.99), round(rigging_efficiency(64.0), 8)    # 1.14 - 8.97 / 64
-    (0.0, 0.99984375)
-    """
-    return 0.0 if bcp_psi < RIGGING_MIN_BCP_PSI else RIGGING_EFF_MAX - RIGGING_EFF_PSI / bcp_psi
-
-
-def brake_shoe_force_lbf(f_b_nom_lbf: float, bcp_psi: float) -> float:
-    """``F_B,SHOE = F_B,NOM * BCP / 64 * Eff``, TTCI PBEA v3.3 F3.3.5 (lbf, psi)."""
-    return f_b_nom_lbf * bcp_psi / BCP_CONTROL_PSI * rigging_efficiency(bcp_psi)
-
-
-def brake_shoe_force_n(f_b_nom_n: float, bcp_pa: float) -> float:
-    """F3.3.5 at the SI edge: nominal force in N, BCP in Pa (the formula is linear in F_B,NOM)."""
-    return brake_shoe_force_lbf(f_b_nom_n, pa_to_psi(bcp_pa))
 
 
 def step(state: AirBrakeState, bpp_front_psi: float, bpp_rear_psi: float | None, dt_s: float,
