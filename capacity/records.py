@@ -59,6 +59,8 @@ class Approach:
     speed_at_min_mps: float
 
 
+SUPERVISION_COLUMNS = ("train", "direction", "time_s", "front_m", "speed_mps", "p_mps",
+                       "w_mps", "sbi_mps", "ebi_mps", "ma_m")
 TRAJECTORY_COLUMNS = ("train", "direction", "time_s", "front_m", "tail_m", "speed_mps",
                       "permitted_mps", "ma_m")
 
@@ -79,8 +81,16 @@ class RunRecords:
     ptc_enforcements: int = 0  # PTC penalty enforcements (TTCI PBEA v3.3 F3.2.6)
     ptc_emergencies: int = 0  # PTC emergency enforcements (F3.2.7)
     ptc_predictions: int = 0  # penalty predictions made (F3.2.6)
+    etcs_sbi_interventions: int = 0  # ETCS service brake interventions (Friman §3)
+    etcs_ebi_interventions: int = 0  # ETCS emergency brake interventions
+    # ETCS trains' P, W, SBI and EBI every step (SUPERVISION_COLUMNS), with the trajectories
+    supervision: tuple[tuple[str, str, float, float, float, float, float, float, float, float],
+                       ...] = ()
     # one row per train per step (TRAJECTORY_COLUMNS), recorded only when the run asks for it
     trajectories: tuple[tuple[str, str, float, float, float, float, float, float], ...] = ()
+
+    def supervision_frame(self) -> pd.DataFrame:
+        return pd.DataFrame(list(self.supervision), columns=list(SUPERVISION_COLUMNS))
 
     def trajectory_frame(self) -> pd.DataFrame:
         return pd.DataFrame(list(self.trajectories), columns=list(TRAJECTORY_COLUMNS))

@@ -15,7 +15,8 @@ from capacity.units import m_to_ft, mps_to_mph
 SUMMARY_COLUMNS = ("scheme", "kind", "aspects", "separation_m", "separation_ft",
                    "unimpeded_run_time_s", "min_headway_s", "tph", "tph_analytic", "status",
                    "approaches", "overruns", "min_margin_m", "brake_limited_steps",
-                   "ptc_enforcements", "ptc_emergencies")
+                   "ptc_enforcements", "ptc_emergencies", "etcs_sbi_interventions",
+                   "etcs_ebi_interventions")
 
 
 def summary_frame(results: Sequence[SchemeResult]) -> pd.DataFrame:
@@ -37,6 +38,8 @@ def summary_frame(results: Sequence[SchemeResult]) -> pd.DataFrame:
         "brake_limited_steps": r.safety.brake_limited_steps,
         "ptc_enforcements": r.safety.ptc_enforcements,
         "ptc_emergencies": r.safety.ptc_emergencies,
+        "etcs_sbi_interventions": r.safety.etcs_sbi_interventions,
+        "etcs_ebi_interventions": r.safety.etcs_ebi_interventions,
     } for r in results]
     frame = pd.DataFrame(rows, columns=list(SUMMARY_COLUMNS))
     return frame.astype({"aspects": "Int64"})
@@ -69,28 +72,39 @@ def console_table(summary: pd.DataFrame) -> str:
     """The summary as the console shows it; one block of rows per sweep point.
 
     A PTC freight study (any PTC enforcement, or a moving-block-ptc scheme) adds the
-    enforcement counts (a summary written before they existed has none).
+    enforcement counts, an ETCS study (any intervention, or moving-block-etcs) the ETCS
+    intervention counts.
     """
-    ptc = {"ptc_enforcements", "ptc_emergencies"} <= set(summary.columns) and bool(
-        summary["ptc_enforcements"].sum() + summary["ptc_emergencies"].sum()
-        or (summary["kind"] == "moving-block-ptc").any())
+    ptc = _shows(summary, ("ptc_enforcements", "ptc_emergencies"), "moving-block-ptc")
+    etcs = _shows(summary, ("etcs_sbi_interventions", "etcs_ebi_interventions"),
+                  "moving-block-etcs")
     header = (f"{'scheme':<32} {'block / SBD':>16} {'min headway':>12} {'TPH':>7} "
               f"{'TPH Appendix C':>15} {'overruns':>9} {'min margin':>11}"
-              + (f" {'PTC penalty':>12} {'emergency':>10}" if ptc else ""))
+              + (f" {'PTC penalty':>12} {'emergency':>10}" if ptc else "")
+              + (f" {'ETCS SBI':>9} {'EBI':>5}" if etcs else ""))
     lines = [header, "-" * len(header)]
     points = summary["point"].unique() if "point" in summary else [None]
     for point in points:
         rows = summary if point is None else summary[summary["point"] == point]
         if len(points) > 1:
             lines.append(f"{point}:")
-        lines.extend(_console_row(row, ptc) for row in rows.itertuples())
+        lines.extend(_console_row(row, ptc, etcs) for row in rows.itertuples())
     return "\n".join(lines)
 
 
-def _console_row(row: Any, ptc: bool) -> str:
+def _shows(summary: pd.DataFrame, columns: tuple[str, str], kind: str) -> bool:
+    """Whether the console shows these counts: any is non-zero, or a scheme of that kind runs
+    (a summary written before the columns existed has none)."""
+    return set(columns) <= set(summary.columns) and bool(
+        summary[list(columns)].to_numpy().sum() or (summary["kind"] == kind).any())
+
+
+def _console_row(row: Any, ptc: bool, etcs: bool) -> str:
     what = "block" if row.kind == "fixed-block" else "SBD"
     return (f"{row.scheme:<32} {what:>5} {row.separation_m:7.0f} m "
             f"{row.min_headway_s:10.0f} s {row.tph:7.2f} {row.tph_analytic:15.2f} "
             f"{row.overruns:9d} {row.min_margin_m:9.1f} m"
             + (f" {row.ptc_enforcements:12d} {row.ptc_emergencies:10d}" if ptc else "")
+            + (f" {row.etcs_sbi_interventions:9d} {row.etcs_ebi_interventions:5d}" if etcs
+               else "")
             + ("" if row.status == "ok" else f"  ({row.status})"))

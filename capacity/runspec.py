@@ -30,6 +30,7 @@ from capacity.study import (
     AnySchemeConfig,
     MovingBlockAdhesionConfig,
     MovingBlockConfig,
+    MovingBlockEtcsConfig,
     MovingBlockPtcConfig,
     MovingBlockStatisticalConfig,
     Study,
@@ -54,6 +55,7 @@ ESTIMATOR_PRIOR: Final = (0.15, 0.04, 0.03)
 MOVING_BLOCK_KINDS: Final = (
     "moving-block-worst-case",
     "moving-block-ptc",
+    "moving-block-etcs",
     "moving-block-statistical",
     "moving-block-adhesion",
 )
@@ -208,7 +210,7 @@ def scheme_plan(
 ) -> SchemePlan:
     """Resolve a scheme's configuration; the moving-block SBD tables are computed here."""
     label = scheme_label(config)
-    if isinstance(config, MovingBlockConfig | MovingBlockPtcConfig):
+    if isinstance(config, MovingBlockConfig | MovingBlockPtcConfig | MovingBlockEtcsConfig):
         return SchemePlan(config.type, label, margin_m=config.margin_m)
     if isinstance(config, MovingBlockStatisticalConfig | MovingBlockAdhesionConfig):
         return _statistical_plan(config, mas_mps * MAX_SPEED_FACTOR, step_length_s, stock)

@@ -29,6 +29,7 @@ from dataclasses import dataclass
 from types import MappingProxyType
 from typing import Final, Literal, Protocol
 
+from capacity.etcs.inputs import OnboardBrakes
 from capacity.units import G_MPS2, KG_PER_TON, ft_to_m, lb_to_kg, m_to_ft, mphps_to_mps2
 
 LRV_AXLE_LOAD_LB = 22_455.0  # 001 §6.6: "22,455 pounds per axle"
@@ -90,6 +91,7 @@ class RollingStock:
     emergency_decel_mps2: float
     mass_kg: float
     freight: FreightConsist | None = None  # the PBEA F3.1.1 consist of a freight train
+    etcs: OnboardBrakes | None = None  # supervision = "etcs": its ETCS brake data (Friman)
 
     def __post_init__(self) -> None:
         for field in ("length_m", "max_accel_mps2", "service_decel_mps2", "mass_kg"):

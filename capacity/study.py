@@ -164,12 +164,22 @@ class MovingBlockPtcConfig(StrictModel):
     margin_m: NonNegativeMetres = 0.0
 
 
+class MovingBlockEtcsConfig(StrictModel):
+    """Moving block for ETCS trains (``supervision = "etcs"``): the MA is the tail of the train
+    ahead less the margin, and each train's ETCS supervision is its braking model."""
+
+    type: Literal["moving-block-etcs"]
+    label: str | None = None
+    margin_m: NonNegativeMetres = 0.0
+
+
 SCHEME_TYPES = (
     "fixed-block",
     "moving-block-worst-case",
     "moving-block-statistical",
     "moving-block-adhesion",
     "moving-block-ptc",
+    "moving-block-etcs",
 )
 #: The schemes a study with [ptc] may run (the others are on-board SBD models).
 PTC_SCHEME_TYPES = ("fixed-block", "moving-block-ptc")
@@ -179,6 +189,7 @@ AnySchemeConfig = (
     | MovingBlockStatisticalConfig
     | MovingBlockAdhesionConfig
     | MovingBlockPtcConfig
+    | MovingBlockEtcsConfig
 )
 SchemeConfig = Annotated[AnySchemeConfig, Field(discriminator="type")]
 
@@ -272,6 +283,15 @@ class Study(StrictModel):
             if name != "rolling_stock" and name not in self.stocks and name not in BUILT_IN_STOCK:
                 raise ValueError(f"timetable.mix[{i}]: unknown train {name!r}; use "
                                  "'rolling_stock', a [stocks] key or a library train")
+        return self
+
+    @model_validator(mode="after")
+    def _etcs_consistent(self) -> Study:
+        etcs = [stock.etcs is not None for stock in self.train_types()]
+        for i, scheme in enumerate(self.schemes):
+            if scheme.type == "moving-block-etcs" and not all(etcs):
+                raise ValueError(f"schemes[{i}]: moving-block-etcs needs every train with "
+                                 'supervision = "etcs"')
         return self
 
     @model_validator(mode="after")

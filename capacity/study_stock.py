@@ -13,6 +13,7 @@ from typing import Annotated, Final, Literal
 from pydantic import Field, model_validator
 
 from capacity.stock import BUILT_IN_STOCK, RollingStock
+from capacity.study_etcs import EtcsConfig
 from capacity.study_fields import (
     NonNegativeAcceleration,
     NonNegativeMetres,
@@ -70,6 +71,16 @@ class StockConfig(StrictModel):
     # this train's IEEE 1698 overrides on top of the study's [sbd]: its on-board model under
     # moving-block-worst-case (a train mix can mix on-board models)
     sbd: SbdConfig | None = None
+    # "etcs": the ETCS braking-curve supervision of the etcs table is the train's on-board
+    # model in every scheme (capacity.etcs.onboard); passenger stock only
+    supervision: Literal["sbd", "etcs"] = "sbd"
+    etcs: EtcsConfig | None = None
+
+    @model_validator(mode="after")
+    def _etcs_table(self) -> StockConfig:
+        if (self.supervision == "etcs") != (self.etcs is not None):
+            raise ValueError('supervision = "etcs" and an etcs table go together')
+        return self
 
     @model_validator(mode="after")
     def _fill_from_library(self) -> StockConfig:
@@ -90,8 +101,22 @@ def stock_from_config(config: StockConfig) -> RollingStock:
         if missing:
             raise ValueError(f"custom stock needs all of {', '.join(STOCK_FIELDS)}; "
                              f"missing {', '.join(missing)}")
-        return RollingStock("custom", **given)
+        return _with_etcs(RollingStock("custom", **given), config)
     stock = BUILT_IN_STOCK[config.name](
         length_m=given.pop("length_m", None),
         service_decel_mps2=given.pop("service_decel_mps2", None))
-    return dataclasses.replace(stock, **given)
+    return _with_etcs(dataclasses.replace(stock, **given), config)
+
+
+def _with_etcs(stock: RollingStock, config: StockConfig) -> RollingStock:
+    """The stock with its ETCS brake data; the vType's braking must cover its service curve."""
+    if config.etcs is None:
+        return stock
+    if stock.freight is not None:
+        raise ValueError("ETCS supervision is for passenger stock, not a freight consist")
+    brakes = config.etcs.brakes()
+    top = max(s.decel_mps2 for s in brakes.service.segments)
+    if top > stock.emergency_decel_mps2:
+        raise ValueError(f"etcs.service decel {top} m/s² exceeds the train's emergency_decel_mps2 "
+                         f"{stock.emergency_decel_mps2:g} m/s² (its braking in SUMO)")
+    return dataclasses.replace(stock, etcs=brakes)

@@ -34,6 +34,8 @@ class SafetyTally:
     brake_limited_steps: int = 0
     ptc_enforcements: int = 0  # PTC penalty enforcements (freight runs, TTCI PBEA F3.2.6)
     ptc_emergencies: int = 0  # PTC emergency enforcements (F3.2.7)
+    etcs_sbi_interventions: int = 0  # ETCS service brake interventions (Friman)
+    etcs_ebi_interventions: int = 0  # ETCS emergency brake interventions
 
     def add(self, records: RunRecords) -> None:
         self.approaches += len(records.approaches)
@@ -42,6 +44,8 @@ class SafetyTally:
         self.brake_limited_steps += records.brake_limited_steps
         self.ptc_enforcements += records.ptc_enforcements
         self.ptc_emergencies += records.ptc_emergencies
+        self.etcs_sbi_interventions += records.etcs_sbi_interventions
+        self.etcs_ebi_interventions += records.etcs_ebi_interventions
 
 
 @dataclass(frozen=True, slots=True)
@@ -92,6 +96,8 @@ def separation_m(study: Study, plan: SchemePlan) -> float:
         return float(sbd_distance_m(mas_mps, sbd_of(study)))
     if plan.kind == "moving-block-ptc":
         return max(penalty_separation_m(s, mas_mps) for s in study.train_types())
+    if plan.kind == "moving-block-etcs":
+        return max(s.etcs.braking_distance_m(mas_mps) for s in study.train_types() if s.etcs)
     return plan.block_length_m or _mean_block_m(plan)
 
 

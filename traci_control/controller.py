@@ -42,6 +42,7 @@ from capacity.stock import RollingStock
 from capacity.track import TrackDatabase
 from traci_control import sumo_api
 from traci_control.adhesion_loop import AdhesionLoop
+from traci_control.etcs_supervisor import EtcsSupervisor, Situation
 from traci_control.freight import FreightInput, FreightLoop
 from traci_control.schemes import SignallingScheme
 from traci_control.trains import (
@@ -102,6 +103,8 @@ class Controller:
     ) -> None:
         self._tracks = tracks
         self._freight = freight
+        self._etcs = EtcsSupervisor.of(tracks, mix, rules.dt_s)
+        self._time_s = 0.0
         self._scheme = scheme
         self._rules = rules
         self._adhesion = adhesion
@@ -179,7 +182,13 @@ class Controller:
         """The live record of a train in the network (KeyError once it has left)."""
         return self._trains[vehicle_id]
 
+    @property
+    def etcs(self) -> EtcsSupervisor | None:
+        """The run's ETCS on-board units, if any train has ETCS supervision."""
+        return self._etcs
+
     def step(self, time_s: float) -> None:
+        self._time_s = time_s
         observed = sumo_api.observe()
         freight: list[tuple[ControlledTrain, float, float, float]] = []
         for direction in self._tracks:
@@ -325,6 +334,11 @@ class Controller:
         if stop_m is not None:
             station = self._stations[train.train_type]
             speed = min(speed, station.permitted_speed_mps(stop_m - front_m))
+        if self._etcs is not None and self._etcs.supervises(train.train_type):
+            return self._etcs.command(Situation(train.vehicle_id, train.direction,
+                                                train.train_type, front_m, tail_m,
+                                                train.speed_mps, ma_m, stop_m, speed),
+                                      self._time_s)
         if ma_m == math.inf:
             return speed, False
         ma_speed = self._authority_for(train, tail_m, ma_m).permitted_speed_mps(ma_m - front_m)

@@ -232,6 +232,8 @@ def _controller(
                             spec.scheme.adhesion_tables, spec.mix, freight)
     if spec.record_trajectories:
         controller.trajectories = []
+        if controller.etcs is not None:
+            controller.etcs.rows = []
     return controller
 
 
@@ -278,5 +280,8 @@ def _records(
         ptc_enforcements=freight.enforcements if (freight := controller.freight) else 0,
         ptc_emergencies=freight.emergencies if freight else 0,
         ptc_predictions=freight.predictions if freight else 0,
+        etcs_sbi_interventions=etcs.sbi_interventions if (etcs := controller.etcs) else 0,
+        etcs_ebi_interventions=etcs.ebi_interventions if etcs else 0,
+        supervision=tuple(etcs.rows or ()) if etcs else (),
         trajectories=tuple(controller.trajectories or ()),
     )

@@ -22,11 +22,17 @@ Choices where the paper leaves room (each is documented and tested):
   intervention needs); pass ``delay_speed_mps`` to use another one, e.g. the previous cycle's
   result, as the paper suggests for the driver's display.
 - **Two passes (§4.1)**: EBI over every target; then SBI, W and P in one pass over the target
-  most restrictive for EBI, every stop target (kept for the service pass, §4.1), and every target
-  closer than the P delay end (so that each speed respects the targets the train is about to
-  reach).  ``two_pass=False`` runs the service pass over every target.
+  most restrictive for EBI -- both the one that sets EBI and, when that one is compared directly
+  (closer than the delay end, e.g. the line speed under the train), the one whose braking curve
+  is lowest at the delay end, since the service brake's longer delay makes that one bind
+  first -- every stop target (kept for the service pass, §4.1), and every target closer than the
+  P delay end (so that each speed respects the targets the train is about to reach).
+  ``two_pass=False`` runs the service pass over every target.
 - **A steep descent** (dec <= 0 on an interval): walking back, the speed falls; it stops at 0, or
-  at a segment boundary where the deceleration changes sign (a speed the train can hold).
+  at a segment boundary where the deceleration changes sign (a speed the train can hold).  Step
+  1 then keeps every target (dropping a distant one that allows more is sound only while the
+  train can brake everywhere), and a release speed or margin the curve cannot reach there is
+  not granted (the target stays as it is, the safe side).
 - **Ordering**: W and P are capped at SBI and W (``P <= W <= SBI``), which holds by
   construction whenever dec > 0 and only matters on steep descents.  EBI is not capped: it is
   below SBI only for an emergency brake weaker than the service brake.
@@ -166,6 +172,13 @@ def supervised_targets(sup: Supervision, brake: BrakeModel, emergency: bool,
                        profile: _Profile | None = None) -> list[SupTarget]:
     """Step 1 for one brake: margin targets, then only the possibly most restrictive ones."""
     profile = profile or _Profile(under_train(sup.gradients, sup.train_length_m))
+    return _restrictive(_margin_targets(sup, brake, emergency, profile), profile, brake,
+                        sup.g_mps2)
+
+
+def _margin_targets(sup: Supervision, brake: BrakeModel, emergency: bool,
+                    profile: _Profile) -> list[SupTarget]:
+    """§4.3: every target as this brake supervises it (speed + margins, or release speed)."""
     out = []
     for t in sup.targets:
         if t.speed_mps == 0.0 and t.release_mps > 0.0:
@@ -173,11 +186,20 @@ def supervised_targets(sup: Supervision, brake: BrakeModel, emergency: bool,
         else:
             speed = t.speed_mps + t.sbi_margin_mps + (t.ebi_margin_mps if emergency else 0.0)
         out.append(_margin_target(t, speed, profile, brake, sup.g_mps2))
-    return _restrictive(out)
+    return out
 
 
-def _restrictive(targets: list[SupTarget]) -> list[SupTarget]:
-    """§3.1 step 1: keep a target only if it allows less than every closer one."""
+def _restrictive(targets: list[SupTarget], profile: _Profile, brake: BrakeModel,
+                 g_mps2: float) -> list[SupTarget]:
+    """§3.1 step 1: keep a target only if it allows less than every closer one.
+
+    Sound only where the train can brake everywhere (dec > 0): on a descent the brake cannot
+    hold, a distant target allowing more can still bind, so then every target is kept.
+    """
+    weakest = min(s.decel_mps2 for s in brake.segments)
+    steepest = min(profile.percents, default=0.0)
+    if weakest + g_mps2 * steepest / 100.0 <= 0.0:
+        return sorted(targets, key=lambda x: (x.position_m, x.speed_mps))
     kept: list[SupTarget] = []
     for t in sorted(targets, key=lambda x: (x.position_m, x.speed_mps)):
         if not kept or t.speed_mps < kept[-1].speed_mps:
@@ -186,13 +208,15 @@ def _restrictive(targets: list[SupTarget]) -> list[SupTarget]:
 
 
 def _walk(targets: Sequence[SupTarget], profile: _Profile, brake: BrakeModel, g_mps2: float,
-          probes: Sequence[float]) -> list[tuple[float, SupTarget | None]]:
-    """Steps 2, 4, 5: the allowed speed at each probe position (ascending), with its target.
+          probes: Sequence[float]) -> list[tuple[float, SupTarget | None, SupTarget | None]]:
+    """Steps 2, 4, 5: the allowed speed at each probe position (ascending), with its target and
+    the target of the braking curve there (before the direct comparison).
 
     The merged table (§3.2) is walked from its last row back to the first probe; targets
     closer than a probe are compared directly (§3.5).
     """
-    results: list[tuple[float, SupTarget | None]] = [(math.inf, None)] * len(probes)
+    results: list[tuple[float, SupTarget | None, SupTarget | None]] = [
+        (math.inf, None, None)] * len(probes)
     if not targets:
         return results
     first = probes[0]
@@ -211,11 +235,11 @@ def _walk(targets: Sequence[SupTarget], profile: _Profile, brake: BrakeModel, g_
             v, origin = t.speed_mps, t
         for k, probe in enumerate(probes):
             if probe == row:
-                results[k] = (v, origin)
+                results[k] = (v, origin, origin)
     for k, probe in enumerate(probes):
         for t in targets:  # closer than the delay end: compared directly (§3.5)
             if t.position_m <= probe and t.speed_mps < results[k][0]:
-                results[k] = (t.speed_mps, t)
+                results[k] = (t.speed_mps, t, results[k][2])
     return results
 
 
@@ -226,15 +250,17 @@ def supervise(sup: Supervision, position_m: float, speed_mps: float, *,
     profile = _Profile(under_train(sup.gradients, sup.train_length_m))
     em = supervised_targets(sup, sup.emergency, True, profile)
     end_e = position_m + sup.emergency.delay_s * v
-    ((ebi, ebi_t),) = _walk(em, profile, sup.emergency, sup.g_mps2, [end_e])
+    ((ebi, ebi_t, ebi_curve_t),) = _walk(em, profile, sup.emergency, sup.g_mps2, [end_e])
     end_s = position_m + sup.service.delay_s * v
     ends = [end_s, end_s + sup.w_s * v, end_s + (sup.w_s + sup.p_s) * v]
-    service = supervised_targets(sup, sup.service, False, profile)
-    if two_pass:
-        keep = {ebi_t.target} if ebi_t is not None else set()
+    service = _margin_targets(sup, sup.service, False, profile)
+    if two_pass:  # chosen before the service pass's own step 1, which must not lose them
+        keep = {t.target for t in (ebi_t, ebi_curve_t) if t is not None}
         service = [t for t in service if t.target in keep or t.target.speed_mps == 0.0
                    or t.position_m <= ends[-1]]
-    (sbi, sbi_t), (w, _), (p, _) = _walk(service, profile, sup.service, sup.g_mps2, ends)
+    service = _restrictive(service, profile, sup.service, sup.g_mps2)
+    (sbi, sbi_t, _), (w, _, _), (p, _, _) = _walk(service, profile, sup.service, sup.g_mps2,
+                                                  ends)
     w = min(w, sbi)
     return Result(ebi, sbi, w, min(p, w), ebi_t.target if ebi_t else None,
                   sbi_t.target if sbi_t else None)

@@ -213,3 +213,28 @@ def _overlaps(gradients: Sequence[GradientSection], i: int, lo: float, hi: float
     """Section i, (previous to_m, to_m], meets (lo, hi)."""
     s_lo = gradients[i - 1].to_m if i > 0 else -math.inf
     return s_lo < hi and gradients[i].to_m > lo
+
+
+@dataclass(frozen=True, slots=True)
+class OnboardBrakes:
+    """A train's ETCS brake data: emergency (EBI) and service (SBI, W, P), margins (§4)."""
+
+    emergency: BrakeModel
+    service: BrakeModel
+    w_s: float = W_MARGIN_S
+    p_s: float = P_MARGIN_S
+    station_release_mps: float = 30.0 / 3.6
+
+    def braking_distance_m(self, speed_mps: float) -> float:
+        """Service delay distance plus the level-track braking distance from ``speed_mps``
+        (eqs. (1), (2) through the deceleration segments): the train's moving-block spacing."""
+        distance, v = self.service.delay_s * speed_mps, speed_mps
+        while v > 0.0:
+            i = self.service.segment_index(v)
+            lower = self.service.lower_mps(i)
+            dec = self.service.segments[i].decel_mps2
+            if dec <= 0.0:
+                return math.inf
+            distance += (v * v - lower * lower) / (2.0 * dec)
+            v = lower
+        return distance
