@@ -1,4 +1,4 @@
-"""``capacity`` command line: run, validate, results (capacity studies), sbd (SBD) and ptc.
+"""``capacity`` command line: run, validate, results (capacity studies), sbd (SBD), ptc and etcs.
 
 ``capacity run [STUDY] [--out DIR] [--jobs N | --dask ADDRESS] [--force]`` runs a study
 (capacity.study_run), resuming from the runs a previous invocation finished;
@@ -6,7 +6,9 @@
 finished study's summary again; ``capacity sbd CONFIG.toml [--json] [--plot FILE.png]`` computes
 the statistical safe braking distance of Thurston ch. 5-7 (``capacity.sbd_config``);
 ``capacity ptc CASE.toml [--json] [--plot FILE.png]`` predicts a freight train's PTC penalty and
-emergency braking and the enforcement decisions, TTCI PBEA v3.3 (``capacity.ptc.case``).
+emergency braking and the enforcement decisions, TTCI PBEA v3.3 (``capacity.ptc.case``);
+``capacity etcs CASE.toml [--json] [--curve] [--plot FILE.png]`` computes the ETCS permitted
+speeds EBI, SBI, W and P by Friman's merged-table algorithm (``capacity.etcs.case``).
 
 Exit codes: 0 done; 1 a run failed (the others finish and are reported) or SUMO could not run;
 2 bad input (one line naming the file and the field, nothing written); 130 interrupted.
@@ -22,6 +24,10 @@ from pathlib import Path
 
 from capacity import study_run
 from capacity.errors import SafetyViolation, StudyError
+from capacity.etcs.case import load_etcs_case
+from capacity.etcs.report import etcs_json, etcs_text
+from capacity.etcs.report import evaluate_case as evaluate_etcs_case
+from capacity.etcs.report import write_plot as write_etcs_plot
 from capacity.ptc.case import load_ptc_case
 from capacity.ptc.report import evaluate_case, ptc_json, ptc_text
 from capacity.ptc.report import write_plot as write_ptc_plot
@@ -59,6 +65,13 @@ def _parser() -> argparse.ArgumentParser:
     ptc.add_argument("--json", action="store_true", help="print one JSON object")
     ptc.add_argument("--plot", type=Path, default=None, metavar="FILE.png",
                      help="write the speed-distance chart of the predicted profiles")
+    etcs = sub.add_parser("etcs", help="ETCS braking curves EBI, SBI, W, P (Friman)")
+    etcs.add_argument("case", type=Path, help="CASE.toml (see README)")
+    etcs.add_argument("--json", action="store_true", help="print one JSON object")
+    etcs.add_argument("--curve", action="store_true",
+                      help="add the EBI/SBI/W/P curves from the train to the last target")
+    etcs.add_argument("--plot", type=Path, default=None, metavar="FILE.png",
+                      help="write the speed-distance chart of the curves")
     return parser
 
 
@@ -180,8 +193,30 @@ def _ptc(args: argparse.Namespace) -> int:
     return 0
 
 
+def _etcs(args: argparse.Namespace) -> int:
+    """``capacity etcs``: check CASE and --plot first, then supervise and report."""
+    path: Path = args.case
+    case = load_etcs_case(path)
+    if args.plot is not None:
+        try:
+            check_chart_path(args.plot)
+        except ValueError as exc:
+            raise StudyError(str(path), "--plot", str(exc)) from None
+    try:
+        evaluation = evaluate_etcs_case(case, with_curves=args.curve or args.plot is not None)
+    except ValueError as exc:  # the algorithm refused an input the CASE checks let through
+        raise StudyError(str(path), "", str(exc)) from None
+    if args.plot is not None:
+        write_etcs_plot(path, args.plot, case, evaluation)
+    if args.json:
+        print(json.dumps(etcs_json(path, case, evaluation, curves=args.curve), indent=2))
+    else:
+        print(etcs_text(path, case, evaluation, curves=args.curve))
+    return 0
+
+
 _COMMANDS = {"run": _run, "validate": _validate, "results": _results, "sbd": _sbd_command,
-             "ptc": _ptc}
+             "ptc": _ptc, "etcs": _etcs}
 
 
 if __name__ == "__main__":

@@ -11,7 +11,7 @@ from __future__ import annotations
 import itertools
 import math
 from collections.abc import Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from datetime import UTC, datetime
 from pathlib import Path
 from typing import Final
@@ -21,6 +21,7 @@ import numpy.typing as npt
 import pandas as pd
 
 from capacity import charts, track_charts
+from capacity.approach_chart import approach_chart
 from capacity.blocking import (
     approach_blocks_of,
     blocking_stairs,
@@ -53,6 +54,8 @@ class ReportScheme:
     plan: SchemePlan
     tracks: dict[str, TrackDatabase]
     trajectories: pd.DataFrame
+    supervision: pd.DataFrame = field(default_factory=pd.DataFrame)  # ETCS trains' speeds
+    approaches: pd.DataFrame = field(default_factory=pd.DataFrame)
 
 
 def report_schemes(result: StudyResult) -> dict[str, list[ReportScheme]]:
@@ -70,8 +73,12 @@ def _schemes(study: Study, point: SweepPoint, result: StudyResult) -> list[Repor
             d: track_database(net, d) for d in study.timetable.directions
         }
         key = result.report_runs.get((point.label, plan.label))
-        frame = result.records[key].trajectory_frame() if key in result.records else pd.DataFrame()
-        out.append(ReportScheme(plan, tracks, frame))
+        if key in result.records:
+            rec = result.records[key]
+            out.append(ReportScheme(plan, tracks, rec.trajectory_frame(),
+                                    rec.supervision_frame(), rec.approach_frame()))
+        else:
+            out.append(ReportScheme(plan, tracks, pd.DataFrame()))
     return out
 
 
@@ -221,6 +228,11 @@ def _track_charts(study: Study, schemes: list[ReportScheme],
         out.append((f"Speed-distance: {s.plan.label}, {train}", track_charts.speed_distance_chart(
             traj, train, folder / f"speed_{s.plan.label}.png", stations=stations),
             "speed and the permitted (supervision) speed"))
+        etcs = approach_chart(s.supervision, s.approaches, direction,
+                              folder / f"etcs_approach_{s.plan.label}.png")
+        if etcs is not None:
+            out.append((f"ETCS approach: {s.plan.label}", etcs,
+                        "speed with P, W, SBI and EBI approaching the end of authority"))
     return out
 
 

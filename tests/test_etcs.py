@@ -319,7 +319,7 @@ def test_two_pass_is_never_below_full_pass(case: tuple[Supervision, float]) -> N
     """Two passes consider fewer service targets: SBI, W, P >= full pass; equal when the EBI
     target also sets the full-pass SBI."""
     sup, v = case
-    two, full = supervise(sup, 0.0, v), supervise(sup, 0.0, v, two_pass=False)
+    two, full = supervise(sup, 0.0, v, two_pass=True), supervise(sup, 0.0, v, two_pass=False)
     assert two.ebi_mps == full.ebi_mps and two.most_restrictive == full.most_restrictive
     for a, b in zip(speeds(two)[1:], speeds(full)[1:], strict=True):
         assert a >= b - 1e-9
@@ -330,7 +330,7 @@ def test_two_pass_is_never_below_full_pass(case: tuple[Supervision, float]) -> N
 def test_two_pass_equal_when_one_target_rules_both() -> None:
     """One target most restrictive for both brakes: two passes give the full-pass speeds."""
     sup = Supervision(BrakeModel(1.0, TWO_SEG), BrakeModel(2.5, TWO_SEG), TABLE1, TABLE2)
-    two, full = supervise(sup, 0.0, 25.0), supervise(sup, 0.0, 25.0, two_pass=False)
+    two, full = supervise(sup, 0.0, 25.0, two_pass=True), supervise(sup, 0.0, 25.0, two_pass=False)
     assert two.most_restrictive == full.service_restrictive == TABLE1[0]
     assert speeds(two) == speeds(full)
 
@@ -342,7 +342,7 @@ def test_two_pass_keeps_a_stop_target() -> None:
     restriction, stop = Target(800.0, kmh(60.0), name="R"), Target(1300.0, 0.0, name="S")
     sup = Supervision(emergency, service, (restriction, stop))
     full = supervise(sup, 0.0, kmh(100.0), two_pass=False)
-    two = supervise(sup, 0.0, kmh(100.0))
+    two = supervise(sup, 0.0, kmh(100.0), two_pass=True)
     only_r = supervise(Supervision(emergency, service, (restriction,)), 0.0, kmh(100.0))
     assert two.most_restrictive == restriction and full.service_restrictive == stop
     assert two.sbi_mps == full.sbi_mps == pytest.approx(kmh(122.494), abs=1e-3)
@@ -356,7 +356,7 @@ def test_two_pass_keeps_the_curve_target_under_a_direct_one() -> None:
     restriction = Target(400.0, kmh(40.0), name="R")
     sup = Supervision(BrakeModel(1.0, FLAT_1.segments),
                       BrakeModel(4.0, (DecelSegment(100.0, 0.5),)), (line, restriction))
-    two = supervise(sup, 0.0, kmh(100.0))
+    two = supervise(sup, 0.0, kmh(100.0), two_pass=True)
     full = supervise(sup, 0.0, kmh(100.0), two_pass=False)
     assert two.most_restrictive == line and two.ebi_mps == kmh(100.0)
     end_s = 4.0 * kmh(100.0)  # eq. (1): 111.1 m
@@ -369,7 +369,7 @@ def test_two_pass_keeps_the_ebi_target() -> None:
     b_near = Target(1000.0, 20.0, ebi_margin_mps=10.0, name="B")  # EBI: 30 m/s from 750 m
     a_far = Target(1100.0, 20.0, name="A")
     sup = Supervision(FLAT_1, FLAT_1, (b_near, a_far))
-    r = supervise(sup, 900.0, 10.0)
+    r = supervise(sup, 900.0, 10.0, two_pass=True)
     assert r.most_restrictive == a_far and r.ebi_mps == pytest.approx(math.sqrt(800.0))
     only_a = supervise(Supervision(FLAT_1, FLAT_1, (a_far,)), 900.0, 10.0)
     assert r.sbi_mps <= only_a.sbi_mps  # the paper's pass over A alone: sqrt(800) m/s
@@ -567,3 +567,14 @@ def test_curve_kind_is_checked() -> None:
     """curve() knows only ebi, sbi, w and p."""
     with pytest.raises(ValueError):
         curve(Supervision(FLAT_1, FLAT_1, TABLE1), "x", 0.0, 100.0, 10.0)
+
+
+def test_unreachable_margin_is_not_granted_anywhere() -> None:
+    """§4.3 on a descent the brake cannot hold above 100 km/h: a 30 km/h SBI margin on an
+    80 km/h target must not lift SBI above what the brake holds (the margin target stays)."""
+    se = BrakeModel(0.0, (DecelSegment(kmh(100.0), 0.8), DecelSegment(kmh(600.0), 0.3)))
+    descent = (GradientSection(5000.0, -5.0),)
+    plain = Supervision(se, se, (Target(1000.0, kmh(80.0)),), descent, w_s=0.0, p_s=0.0)
+    margin = Supervision(se, se, (Target(1000.0, kmh(80.0), sbi_margin_mps=kmh(30.0)),),
+                         descent, w_s=0.0, p_s=0.0)
+    assert supervise(margin, 0.0, kmh(50.0)).sbi_mps <= supervise(plain, 0.0, kmh(50.0)).sbi_mps

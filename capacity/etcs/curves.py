@@ -27,7 +27,11 @@ Choices where the paper leaves room (each is documented and tested):
   is lowest at the delay end, since the service brake's longer delay makes that one bind
   first -- every stop target (kept for the service pass, §4.1), and every target closer than the
   P delay end (so that each speed respects the targets the train is about to reach).
-  ``two_pass=False`` runs the service pass over every target.
+  ``two_pass=True`` asks for it; the default runs the service pass over every target, because
+  the shortcut is an approximation: a target that binds the service brake but not the
+  emergency brake (brake tables of different shape) is left out, and in 3,000 random cases
+  about 75 gave service speeds too high, by up to 56 km/h.  In Python the full pass costs
+  little more (``tests/benchmarks/bench_etcs.py``).
 - **A steep descent** (dec <= 0 on an interval): walking back, the speed falls; it stops at 0, or
   at a segment boundary where the deceleration changes sign (a speed the train can hold).  Step
   1 then keeps every target (dropping a distant one that allows more is sound only while the
@@ -143,6 +147,8 @@ def _margin_target(t: Target, supervised_mps: float, profile: _Profile, brake: B
         if dec <= 0.0:
             return SupTarget(pos, v, t)  # cannot gain speed backwards here: target stays
         need = _distance_to_speed(v, supervised_mps, grad, brake, g_mps2)
+        if math.isinf(need):  # the supervised speed is out of reach here: stay at (pos, v)
+            return SupTarget(pos, v, t)
         if pos - need >= start or start == -math.inf:
             return SupTarget(pos - need, supervised_mps, t)
         v = back_speed_mps(v, pos - start, grad, brake, g_mps2)
@@ -244,7 +250,7 @@ def _walk(targets: Sequence[SupTarget], profile: _Profile, brake: BrakeModel, g_
 
 
 def supervise(sup: Supervision, position_m: float, speed_mps: float, *,
-              delay_speed_mps: float | None = None, two_pass: bool = True) -> Result:
+              delay_speed_mps: float | None = None, two_pass: bool = False) -> Result:
     """EBI, SBI, W and P at the train (§3, §4), and the most restrictive targets."""
     v = speed_mps if delay_speed_mps is None else delay_speed_mps
     profile = _Profile(under_train(sup.gradients, sup.train_length_m))

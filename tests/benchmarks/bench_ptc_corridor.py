@@ -17,22 +17,20 @@ from __future__ import annotations
 
 import argparse
 import sys
-import tempfile
 import time
 from pathlib import Path
 from typing import Any
 
 from machine import machine
+from searches import run_search, search_row
 
-from capacity.engine import Engine, StudyResult, run_study
-from capacity.executors import LocalExecutor
+from capacity.engine import StudyResult
 from capacity.ptc.airbrake import AirBrakeParams, AirBrakeState
 from capacity.ptc.batch import Physics, TrackSet, batch_profiles, shoe_schedule
 from capacity.ptc.case import load_ptc_case
 from capacity.ptc.driving import POWER, ptc_consist
 from capacity.ptc.enforcement import Target, predict
 from capacity.ptc.profile import BrakeApplication, penalty_profile
-from capacity.runstore import RunStore
 from capacity.stock import BUILT_IN_STOCK, FREIGHT_CONSISTS
 from capacity.study import Study, load_study
 from capacity.study_run import versions
@@ -92,25 +90,9 @@ def without_ptc(study_path: Path) -> Study:
     return Study.model_validate(raw)  # the corridor study has no relative paths to resolve
 
 
-def run_search(study: Study) -> tuple[StudyResult, float]:
-    with tempfile.TemporaryDirectory(prefix="bench-ptc-") as tmp:
-        executor = LocalExecutor(1)
-        t0 = time.perf_counter()
-        try:
-            result = run_study(study, Engine(RunStore(Path(tmp)), executor, versions(), True))
-        finally:
-            executor.shutdown()
-        return result, time.perf_counter() - t0
-
-
 def study_rows(label: str, result: StudyResult, wall_s: float) -> list[str]:
-    runs = [r for r in result.runs if r.status == "ran"]
-    steps = sum(r.steps for r in runs)
-    run_wall = sum(result.records[r.key].wall_s for r in runs)
     preds = sum(rec.ptc_predictions for rec in result.records.values())
-    heads = ", ".join(f"{s.plan.label} {s.min_headway_s:.0f} s" for _, s in result.results)
-    return [f"{label:<12}{len(runs):>6}{steps:>10}{run_wall:>10.1f}{wall_s:>10.1f}"
-            f"{preds:>12}  {heads}"]
+    return [search_row(label, result, wall_s, str(preds))]
 
 
 def main(argv: list[str]) -> int:
