@@ -152,11 +152,7 @@ def _out_dir(path: Path, study: Study, out: Path | None) -> Path:
 def _sbd(config: Path, as_json: bool, plot: Path | None) -> int:
     """``capacity sbd``: check CONFIG and --plot first, then evaluate and report."""
     study = load_sbd_study(config)
-    if plot is not None:
-        try:
-            check_chart_path(plot)
-        except ValueError as exc:
-            raise StudyError(str(config), "--plot", str(exc)) from None
+    _check_plot(config, plot)
     result = evaluate_sbd(study)
     if plot is not None:
         write_plot(config, plot, study, result)
@@ -171,15 +167,20 @@ def _sbd_command(args: argparse.Namespace) -> int:
     return _sbd(args.config, args.json, args.plot)
 
 
+def _check_plot(path: Path, plot: Path | None) -> None:
+    """A --plot path must be writable in a known format before any work (else exit 2)."""
+    if plot is not None:
+        try:
+            check_chart_path(plot)
+        except ValueError as exc:
+            raise StudyError(str(path), "--plot", str(exc)) from None
+
+
 def _ptc(args: argparse.Namespace) -> int:
     """``capacity ptc``: check CASE and --plot first, then predict and report."""
     path: Path = args.case
     case = load_ptc_case(path)
-    if args.plot is not None:
-        try:
-            check_chart_path(args.plot)
-        except ValueError as exc:
-            raise StudyError(str(path), "--plot", str(exc)) from None
+    _check_plot(path, args.plot)
     try:
         prediction = evaluate_case(case)
     except ValueError as exc:  # the physics refused an input the CASE checks let through
@@ -197,11 +198,7 @@ def _etcs(args: argparse.Namespace) -> int:
     """``capacity etcs``: check CASE and --plot first, then supervise and report."""
     path: Path = args.case
     case = load_etcs_case(path)
-    if args.plot is not None:
-        try:
-            check_chart_path(args.plot)
-        except ValueError as exc:
-            raise StudyError(str(path), "--plot", str(exc)) from None
+    _check_plot(path, args.plot)
     try:
         evaluation = evaluate_etcs_case(case, with_curves=args.curve or args.plot is not None)
     except ValueError as exc:  # the algorithm refused an input the CASE checks let through

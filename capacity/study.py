@@ -15,9 +15,10 @@ from __future__ import annotations
 import dataclasses
 from collections.abc import Mapping
 from pathlib import Path
-from typing import Annotated, Any, Literal
+from typing import Annotated, Any, Literal, TypeVar
 
 from pydantic import (
+    BaseModel,
     Field,
     StrictInt,
     ValidationError,
@@ -43,6 +44,8 @@ from capacity.study_ptc import PtcConfig
 from capacity.study_stock import SbdConfig, StockConfig, stock_from_config
 from capacity.toml_input import read_toml
 from networks.user import load_user_line
+
+ModelT = TypeVar("ModelT", bound=BaseModel)
 
 QUICKSTART = Path(__file__).resolve().parent.parent / "studies" / "quickstart.toml"
 
@@ -372,6 +375,16 @@ def described_error(err: ErrorDetails) -> tuple[str, str]:
     if err["type"] == "literal_error":
         return field, f"unknown value {err['input']!r}; {problem[0].lower()}{problem[1:]}"
     return field, problem
+
+
+def validated_file(model: type[ModelT], path: Path, raw: dict[str, Any]) -> ModelT:
+    """``model`` validated from a file's TOML; the first problem as one StudyError (file, key)."""
+    try:
+        return model.model_validate(raw)
+    except ValidationError as exc:
+        field, problem = described_error(exc.errors()[0])
+        raise StudyError(str(path), field, problem.replace("Tuple should", "List should")
+                         ) from None
 
 
 def load_study(path: Path) -> Study:

@@ -34,7 +34,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Annotated, Any, Final, TypeVar
 
-from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator
+from pydantic import BaseModel, ConfigDict, Field, field_validator
 
 from capacity.errors import StudyError
 from capacity.etcs.inputs import (
@@ -47,7 +47,7 @@ from capacity.etcs.inputs import (
     Supervision,
     Target,
 )
-from capacity.study import described_error
+from capacity.study import validated_file
 from capacity.toml_input import read_toml
 from capacity.units import kmh_to_mps
 
@@ -168,12 +168,7 @@ def load_etcs_case(path: Path) -> EtcsCase:
 
 
 def _validated(path: Path, raw: dict[str, Any]) -> CaseFile:
-    try:
-        return CaseFile.model_validate(raw)
-    except ValidationError as exc:
-        field, problem = described_error(exc.errors()[0])
-        raise StudyError(str(path), field, problem.replace("Tuple should", "List should")
-                         ) from None
+    return validated_file(CaseFile, path, raw)
 
 
 def _checked(path: Path, key: str, build: Callable[[], _T]) -> _T:

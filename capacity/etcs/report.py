@@ -12,7 +12,6 @@ a chart is asked for, so the physics modules never load it.
 from __future__ import annotations
 
 import math
-import os
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -227,25 +226,23 @@ def write_plot(config: Path, plot: Path, case: EtcsCase, e: EtcsEvaluation) -> N
 
 
 def _write_chart(path: Path, case: EtcsCase, e: EtcsEvaluation) -> None:
-    """Draw and write atomically: a temporary file in the same folder, then a rename."""
+    """Draw, then write atomically (capacity.charts.save_figure)."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
+
+    from capacity.charts import save_figure
 
     fig, (ax, ax_g) = plt.subplots(2, 1, sharex=True, figsize=(10.0, 6.5), height_ratios=[4.0, 1.3],
                                    constrained_layout=True)
     try:
         _draw(ax, case, e)
         _draw_gradients(ax_g, case, ax.get_xlim())
-        tmp = path.with_name(f".{path.name}.{os.getpid()}.partial")
-        try:
-            fig.savefig(tmp, format=path.suffix.lower().removeprefix("."), dpi=150)
-            os.replace(tmp, path)
-        finally:
-            tmp.unlink(missing_ok=True)
-    finally:
+    except BaseException:
         plt.close(fig)
+        raise
+    save_figure(fig, path)
 
 
 def _x_range(case: EtcsCase) -> tuple[float, float]:

@@ -29,14 +29,14 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Annotated, Any, Final, Literal
 
-from pydantic import BaseModel, ConfigDict, Field, StrictBool, StrictInt, ValidationError
+from pydantic import BaseModel, ConfigDict, Field, StrictBool, StrictInt
 
 from capacity.errors import StudyError
 from capacity.ptc.airbrake import AirBrakeParams, AirBrakeState
 from capacity.ptc.consist import Consist, Locomotive, LocomotiveStatus, TrainType
 from capacity.ptc.offset import PowerConfiguration
 from capacity.ptc.track import CurvatureSection, PiecewiseProfile
-from capacity.study import described_error
+from capacity.study import validated_file
 from capacity.toml_input import read_toml
 
 __all__ = ["PtcCase", "TargetSpec", "load_ptc_case"]
@@ -193,12 +193,7 @@ def load_ptc_case(path: Path) -> PtcCase:
 
 
 def _validated(path: Path, raw: dict[str, Any]) -> CaseFile:
-    try:
-        return CaseFile.model_validate(raw)
-    except ValidationError as exc:
-        field, problem = described_error(exc.errors()[0])
-        raise StudyError(str(path), field, problem.replace("Tuple should", "List should")
-                         ) from None
+    return validated_file(CaseFile, path, raw)
 
 
 def _locomotive(path: Path, i: int, loco: LocomotiveConfig) -> Locomotive:

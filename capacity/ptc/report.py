@@ -11,7 +11,6 @@ the physics modules never load it.
 from __future__ import annotations
 
 import math
-import os
 from collections.abc import Sequence
 from pathlib import Path
 from typing import TYPE_CHECKING, Any, Final
@@ -181,23 +180,21 @@ def write_plot(config: Path, plot: Path, case: PtcCase, p: Prediction) -> None:
 
 
 def _write_chart(path: Path, case: PtcCase, p: Prediction) -> None:
-    """Draw and write atomically: a temporary file in the same folder, then a rename."""
+    """Draw, then write atomically (capacity.charts.save_figure)."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
+    from capacity.charts import save_figure
+
     fig, ax = plt.subplots(figsize=(10.0, 5.5), constrained_layout=True)
     try:
         _draw(ax, case, p)
-        tmp = path.with_name(f".{path.name}.{os.getpid()}.partial")
-        try:
-            fig.savefig(tmp, format=path.suffix.lower().removeprefix("."), dpi=150)
-            os.replace(tmp, path)
-        finally:
-            tmp.unlink(missing_ok=True)
-    finally:
+    except BaseException:
         plt.close(fig)
+        raise
+    save_figure(fig, path)
 
 
 def _draw(ax: Axes, case: PtcCase, p: Prediction) -> None:
