@@ -26,18 +26,18 @@ from capacity.ptc.perturbation import Spreads
 from capacity.sbd_config import load_sbd_study
 from capacity.sbd_table import AdhesionTables, SbdTable, adhesion_tables, statistical_table
 from capacity.stock import RollingStock
-from capacity.study import (
+from capacity.study import Study
+from capacity.study_adhesion import AdhesionConfig
+from capacity.study_ptc import PtcConfig
+from capacity.study_schemes import (
     AnySchemeConfig,
     MovingBlockAdhesionConfig,
     MovingBlockConfig,
     MovingBlockEtcsConfig,
     MovingBlockPtcConfig,
     MovingBlockStatisticalConfig,
-    Study,
     scheme_label,
 )
-from capacity.study_adhesion import AdhesionConfig
-from capacity.study_ptc import PtcConfig
 from capacity.study_stock import stock_from_config
 from capacity.units import m_to_ft
 from networks.build import BuiltNetwork, build_network, default_corridor

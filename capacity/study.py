@@ -6,7 +6,8 @@ number or a string with its unit, "50 mph", "3530 ft" (:mod:`capacity.quantities
 ``load_study`` is the only entry point; it raises :class:`capacity.errors.StudyError` for
 anything a user can get wrong, including every point of ``[sweep] axes``
 (:mod:`capacity.study_axes`).  The tables of the trains are in :mod:`capacity.study_stock`,
-``[adhesion]`` in :mod:`capacity.study_adhesion`, their field types in
+``[adhesion]`` in :mod:`capacity.study_adhesion`, ``[ptc]`` in :mod:`capacity.study_ptc`, the
+``[[schemes]]`` in :mod:`capacity.study_schemes`, their field types in
 :mod:`capacity.study_fields`.
 """
 
@@ -41,6 +42,14 @@ from capacity.study_fields import (
     StrictModel,
 )
 from capacity.study_ptc import PtcConfig
+from capacity.study_schemes import (
+    PTC_SCHEME_TYPES,
+    SCHEME_TYPES,
+    MovingBlockAdhesionConfig,
+    MovingBlockStatisticalConfig,
+    SchemeConfig,
+    scheme_label,
+)
 from capacity.study_stock import SbdConfig, StockConfig, stock_from_config
 from capacity.toml_input import read_toml
 from networks.user import load_user_line
@@ -107,94 +116,6 @@ class TimetableConfig(StrictModel):
                 raise ValueError(f"departures[{i}]: direction {d.direction!r} is not one of "
                                  f"directions {list(self.directions)}")
         return self
-
-
-class FixedBlockConfig(StrictModel):
-    type: Literal["fixed-block"]
-    label: str | None = None
-    aspects: Literal[2, 3, 4] = 3
-    block_length_m: PositiveMetres | None = None
-    signal_positions_m: tuple[NonNegativeMetres, ...] | None = None
-
-    @field_validator("signal_positions_m")
-    @classmethod
-    def _increasing(cls, positions_m: tuple[float, ...] | None) -> tuple[float, ...] | None:
-        if positions_m is not None and (
-                len(positions_m) < 2 or list(positions_m) != sorted(set(positions_m))):
-            raise ValueError("needs at least two strictly increasing positions")
-        return positions_m
-
-    @model_validator(mode="after")
-    def _one_layout(self) -> FixedBlockConfig:
-        if self.block_length_m is not None and self.signal_positions_m is not None:
-            raise ValueError("give block_length_m or signal_positions_m, not both")
-        return self
-
-
-class MovingBlockConfig(StrictModel):
-    type: Literal["moving-block-worst-case"]
-    label: str | None = None
-    margin_m: NonNegativeMetres = 0.0
-
-
-class MovingBlockStatisticalConfig(StrictModel):
-    """Moving block whose SBD is the exceedance SBD of an SBD CONFIG file (``capacity sbd``)."""
-
-    type: Literal["moving-block-statistical"]
-    label: str | None = None
-    margin_m: NonNegativeMetres = 0.0
-    sbd_config: str = "sbd/thurston_table2.toml"  # relative to the study file
-
-
-class MovingBlockAdhesionConfig(StrictModel):
-    """Moving block on estimated adhesion: parts H+I from the adhesion map ahead (ch. 6-7)."""
-
-    type: Literal["moving-block-adhesion"]
-    label: str | None = None
-    margin_m: NonNegativeMetres = 0.0
-    sbd_config: str = "sbd/thurston_table5.toml"  # relative to the study file
-    confirmations: Annotated[int, Field(ge=1)] = 2
-    segment_m: PositiveMetres = 50.0
-    rain_start_s: NonNegativeSeconds | None = None  # overrides [adhesion] rain_start_s
-
-
-class MovingBlockPtcConfig(StrictModel):
-    """Moving block for PTC freight ([ptc]): the MA is the tail of the train ahead less the
-    margin, and each train's PTC penalty prediction plus target offset is its braking model."""
-
-    type: Literal["moving-block-ptc"]
-    label: str | None = None
-    margin_m: NonNegativeMetres = 0.0
-
-
-class MovingBlockEtcsConfig(StrictModel):
-    """Moving block for ETCS trains (``supervision = "etcs"``): the MA is the tail of the train
-    ahead less the margin, and each train's ETCS supervision is its braking model."""
-
-    type: Literal["moving-block-etcs"]
-    label: str | None = None
-    margin_m: NonNegativeMetres = 0.0
-
-
-SCHEME_TYPES = (
-    "fixed-block",
-    "moving-block-worst-case",
-    "moving-block-statistical",
-    "moving-block-adhesion",
-    "moving-block-ptc",
-    "moving-block-etcs",
-)
-#: The schemes a study with [ptc] may run (the others are on-board SBD models).
-PTC_SCHEME_TYPES = ("fixed-block", "moving-block-ptc")
-AnySchemeConfig = (
-    FixedBlockConfig
-    | MovingBlockConfig
-    | MovingBlockStatisticalConfig
-    | MovingBlockAdhesionConfig
-    | MovingBlockPtcConfig
-    | MovingBlockEtcsConfig
-)
-SchemeConfig = Annotated[AnySchemeConfig, Field(discriminator="type")]
 
 
 Seed = Annotated[StrictInt, Field(ge=0)]
@@ -344,10 +265,6 @@ class Study(StrictModel):
         base = self.sbd.overrides()
         return tuple({**base, **(c.sbd.overrides() if c.sbd else {})}
                      for c in self.train_configs())
-
-
-def scheme_label(scheme: AnySchemeConfig) -> str:
-    return scheme.label or scheme.type
 
 
 def quoted_key(key: str) -> str:

@@ -28,9 +28,10 @@ from capacity.report import sbd_frame
 from capacity.results import tables, write_tables
 from capacity.runspec import SchemePlan, corridor_of, network_for, sbd_of
 from capacity.runstore import RunStore
-from capacity.study import FixedBlockConfig, Study
+from capacity.study import Study
 from capacity.study_axes import sweep_points
 from capacity.study_outputs import report_schemes, with_occupancy, write_charts, write_html
+from capacity.study_schemes import FixedBlockConfig
 from capacity.sweep import plans_of
 from networks.build import BuiltNetwork, sumo_version
 from networks.trackdb import track_database

@@ -10,14 +10,12 @@ import pytest
 
 from capacity.errors import StudyError
 from capacity.stock import BUILT_IN_STOCK, RollingStock, lrv
-from capacity.study import (
-    QUICKSTART,
+from capacity.study import QUICKSTART, Study, load_study
+from capacity.study_schemes import (
     FixedBlockConfig,
     MovingBlockAdhesionConfig,
     MovingBlockConfig,
     MovingBlockStatisticalConfig,
-    Study,
-    load_study,
     scheme_label,
 )
 from capacity.study_stock import STOCK_FIELDS, StockConfig, StockName, stock_from_config

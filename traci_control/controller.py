@@ -17,7 +17,9 @@ Each step it
      adhesion (capacity.records.Approach).
 In a PTC freight run (traci_control.freight) steps 3 and 5 are the freight loop's: the PTC
 enforcement, the engineer and the true air-brake physics set each train's speed; its approach
-margin is the distance from its front to the MA (at a stop: how far short it stopped).
+margin is the distance from its front to the MA (at a stop: how far short it stopped).  A train
+with ETCS supervision gets step 5 from its on-board unit (traci_control.etcs_supervisor): the
+driver on the P curve, interventions at SBI and EBI.
 """
 
 from __future__ import annotations
