@@ -8,9 +8,10 @@ paper writes them, like the calculator's CASE file (README "ETCS braking-curve c
 
 from __future__ import annotations
 
+import itertools
 from typing import Annotated
 
-from pydantic import Field
+from pydantic import Field, field_validator
 
 from capacity.etcs.inputs import BrakeModel, DecelSegment, OnboardBrakes
 from capacity.study_fields import NonNegativeSeconds, StrictModel
@@ -18,15 +19,28 @@ from capacity.units import kmh_to_mps
 
 
 class DecelConfig(StrictModel):
-    """One deceleration segment: speeds above the previous ``to_kmh`` up to this one."""
+    """One deceleration segment, §2.3: ``mps2`` for speeds above the previous ``to_kmh`` up to
+    this one (0 ... 2.55 in 0.01 steps: checked by capacity.etcs.inputs.DecelSegment)."""
 
-    to_kmh: Annotated[float, Field(gt=0, allow_inf_nan=False)]
-    mps2: Annotated[float, Field(ge=0, allow_inf_nan=False)]
+    to_kmh: Annotated[float, Field(strict=True, ge=0, allow_inf_nan=False)]
+    mps2: Annotated[float, Field(strict=True, allow_inf_nan=False)]
 
 
 class BrakeConfig(StrictModel):
-    delay_s: NonNegativeSeconds
+    """One brake: its delay (§2.4, single-interval model) and deceleration table (§2.3).
+
+    Shared by the study's ``etcs`` tables and the ``capacity etcs`` CASE file.
+    """
+
+    delay_s: Annotated[float, Field(strict=True, ge=0, allow_inf_nan=False)]
     decel: Annotated[tuple[DecelConfig, ...], Field(min_length=1)]
+
+    @field_validator("decel")
+    @classmethod
+    def _increasing(cls, decel: tuple[DecelConfig, ...]) -> tuple[DecelConfig, ...]:
+        if any(b.to_kmh <= a.to_kmh for a, b in itertools.pairwise(decel)):
+            raise ValueError("segments must have strictly increasing to_kmh")
+        return decel
 
     def model(self) -> BrakeModel:
         return BrakeModel(self.delay_s, tuple(DecelSegment(kmh_to_mps(d.to_kmh), d.mps2)

@@ -28,13 +28,12 @@ Choices (documented in README "ETCS braking-curve calculator"):
 from __future__ import annotations
 
 import dataclasses
-import itertools
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Annotated, Any, Final, TypeVar
 
-from pydantic import BaseModel, ConfigDict, Field, field_validator
+from pydantic import BaseModel, ConfigDict, Field
 
 from capacity.errors import StudyError
 from capacity.etcs.inputs import (
@@ -48,6 +47,7 @@ from capacity.etcs.inputs import (
     Target,
 )
 from capacity.study import validated_file
+from capacity.study_etcs import BrakeConfig, DecelConfig
 from capacity.toml_input import read_toml
 from capacity.units import kmh_to_mps
 
@@ -66,27 +66,6 @@ _T = TypeVar("_T")
 
 class _Strict(BaseModel):
     model_config = ConfigDict(extra="forbid", frozen=True)
-
-
-class DecelConfig(_Strict):
-    """One deceleration segment, §2.3: ``mps2`` for speeds up to ``to_kmh``."""
-
-    to_kmh: NonNegativeFloat
-    mps2: Finite  # 0 ... 2.55 in 0.01 steps: checked by inputs.DecelSegment (§2.3)
-
-
-class BrakeConfig(_Strict):
-    """One brake: its delay (§2.4, single-interval model) and deceleration table (§2.3)."""
-
-    delay_s: NonNegativeFloat
-    decel: Annotated[tuple[DecelConfig, ...], Field(min_length=1)]
-
-    @field_validator("decel")
-    @classmethod
-    def _increasing(cls, decel: tuple[DecelConfig, ...]) -> tuple[DecelConfig, ...]:
-        if any(b.to_kmh <= a.to_kmh for a, b in itertools.pairwise(decel)):
-            raise ValueError("segments must have strictly increasing to_kmh")
-        return decel
 
 
 class TrainConfig(_Strict):
