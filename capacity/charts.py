@@ -17,7 +17,6 @@ capacity.track_charts, which shares this module's style and writer.
 
 from __future__ import annotations
 
-import os
 import textwrap
 from collections.abc import Callable, Iterable, Sequence
 from contextlib import AbstractContextManager
@@ -39,12 +38,11 @@ from matplotlib.lines import Line2D
 
 from capacity.analytic import appendix_c_tph
 from capacity.blocking import require_columns
+from capacity.figure_files import DPI, write_figure
 from capacity.report import summary_frame, sweep_frame
-from capacity.sbd_chart import check_chart_path
 from capacity.sweep import SchemeResult
 from capacity.units import ft_to_m, m_to_ft, mph_to_mps, mps_to_mph
 
-DPI: Final = 150  # readable in print
 M_PER_KM: Final = 1000.0
 S_PER_MIN: Final = 60.0
 COLOURS: Final = ("#1f4e79", "#c55a11", "#548235", "#7030a0", "#bf9000", "#c00000",
@@ -85,18 +83,8 @@ def scheme_colours(schemes: Iterable[str]) -> dict[str, str]:
 
 def save_figure(fig: Figure, path: Path) -> Path:
     """Write ``fig`` to ``path`` (format from the suffix) atomically, then close it."""
-    try:
-        check_chart_path(path)
-        tmp = path.with_name(f".{path.name}.{os.getpid()}.partial")  # same folder: atomic
-        try:
-            with _style():
-                fig.savefig(tmp, format=path.suffix.lower().removeprefix("."), dpi=DPI)
-            os.replace(tmp, path)
-        finally:
-            tmp.unlink(missing_ok=True)
-    finally:
-        plt.close(fig)
-    return path
+    with _style():
+        return write_figure(fig, path)
 
 
 def _wrapped(label: str) -> str:

@@ -28,12 +28,12 @@ from capacity.etcs.case import load_etcs_case
 from capacity.etcs.report import etcs_json, etcs_text
 from capacity.etcs.report import evaluate_case as evaluate_etcs_case
 from capacity.etcs.report import write_plot as write_etcs_plot
+from capacity.figure_files import check_chart_path
 from capacity.ptc.case import load_ptc_case
 from capacity.ptc.report import evaluate_case, ptc_json, ptc_text
 from capacity.ptc.report import write_plot as write_ptc_plot
 from capacity.report import console_table
 from capacity.results import load_table
-from capacity.sbd_chart import check_chart_path
 from capacity.sbd_config import load_sbd_study
 from capacity.sbd_report import evaluate_sbd, sbd_json, sbd_text, write_plot
 from capacity.study import QUICKSTART, Study, load_study

@@ -11,7 +11,6 @@ scenario point at or below the target.
 from __future__ import annotations
 
 import math
-import os
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Final
@@ -25,11 +24,11 @@ import numpy.typing as npt
 from matplotlib.axes import Axes
 
 from capacity.exceedance import DistanceDistribution
+from capacity.figure_files import check_chart_path, write_figure
 from capacity.units import m_to_ft
 
 FloatArray = npt.NDArray[np.float64]
 
-CHART_FORMATS: Final = ("png", "svg", "pdf")
 DECADES_BELOW: Final = 2  # the y axis reaches this many decades below the rarest point shown
 INK: Final = {"curve": "#1f4e79", "scenario": "#7f7f7f", "red": "#c00000",
               "worst": "#000000", "target": "#c55a11", "exceedance": "#548235"}
@@ -62,33 +61,16 @@ class OverrunChart:
         return float(self.distribution.exceedance()[max(k, 0)])
 
 
-def check_chart_path(path: Path) -> None:
-    """ValueError unless path names a .png/.svg/.pdf file in an existing folder."""
-    if path.suffix.lower().removeprefix(".") not in CHART_FORMATS:
-        raise ValueError(f"unknown image format {path.suffix!r}; use "
-                         + ", ".join(f".{f}" for f in CHART_FORMATS))
-    if path.is_dir():
-        raise ValueError(f"{path} is a folder")
-    if not path.parent.is_dir():
-        raise ValueError(f"folder {path.parent} does not exist")
-
-
 def write_overrun_chart(chart: OverrunChart, path: Path) -> Path:
     """Draw the chart and write it to path atomically (a temporary file, then a rename)."""
     check_chart_path(path)
-    fmt = path.suffix.lower().removeprefix(".")
     fig, ax = plt.subplots(figsize=(9.0, 5.5), constrained_layout=True)
     try:
         _draw(ax, chart)
-        tmp = path.with_name(f".{path.name}.{os.getpid()}.partial")  # same folder: atomic
-        try:
-            fig.savefig(tmp, format=fmt, dpi=150)
-            os.replace(tmp, path)
-        finally:
-            tmp.unlink(missing_ok=True)
-    finally:
+    except BaseException:
         plt.close(fig)
-    return path
+        raise
+    return write_figure(fig, path)
 
 
 def _draw(ax: Axes, chart: OverrunChart) -> None:

@@ -106,7 +106,6 @@ class Controller:
         self._tracks = tracks
         self._freight = freight
         self._etcs = EtcsSupervisor.of(tracks, mix, rules.dt_s)
-        self._time_s = 0.0
         self._scheme = scheme
         self._rules = rules
         self._adhesion = adhesion
@@ -190,7 +189,6 @@ class Controller:
         return self._etcs
 
     def step(self, time_s: float) -> None:
-        self._time_s = time_s
         observed = sumo_api.observe()
         freight: list[tuple[ControlledTrain, float, float, float]] = []
         for direction in self._tracks:
@@ -314,7 +312,7 @@ class Controller:
             self._dwells[train.direction],
         )
         train.events.extend(events)
-        permitted, ma_binding = self._permitted_mps(train, front_m, tail_m, ma_m)
+        permitted, ma_binding = self._permitted_mps(train, front_m, tail_m, ma_m, time_s)
         train.ma_m, train.permitted_mps = ma_m, permitted
         self._track_approach(train, ma_binding, front_m, tail_m, speed_mps, ma_m, time_s)
         if self.trajectories is not None:
@@ -323,7 +321,7 @@ class Controller:
         sumo_api.set_speed(train.vehicle_id, permitted)
 
     def _permitted_mps(
-        self, train: ControlledTrain, front_m: float, tail_m: float, ma_m: float
+        self, train: ControlledTrain, front_m: float, tail_m: float, ma_m: float, time_s: float
     ) -> tuple[float, bool]:
         """The permitted speed, and whether the MA is what limits it."""
         if train.state.phase is Phase.DWELLING:
@@ -340,7 +338,7 @@ class Controller:
             return self._etcs.command(Situation(train.vehicle_id, train.direction,
                                                 train.train_type, front_m, tail_m,
                                                 train.speed_mps, ma_m, stop_m, speed),
-                                      self._time_s)
+                                      time_s)
         if ma_m == math.inf:
             return speed, False
         ma_speed = self._authority_for(train, tail_m, ma_m).permitted_speed_mps(ma_m - front_m)

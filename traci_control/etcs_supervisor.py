@@ -27,6 +27,8 @@ from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import Final
 
+from capacity.etcs.curves import supervise
+from capacity.etcs.inputs import Supervision
 from capacity.etcs.onboard import EtcsOnboard
 from capacity.stock import RollingStock
 from capacity.track import TrackDatabase
@@ -82,8 +84,9 @@ class EtcsSupervisor:
 
     def command(self, s: Situation, time_s: float) -> tuple[float, bool]:
         """The speed to command and whether the MA binds."""
-        onboard = self.onboards[(s.train_type, s.direction)]
-        result, ma_target = onboard.speeds(s.front_m, s.tail_m, s.speed_mps, s.ma_m, s.stop_m)
+        sup, ma_target = self.onboards[(s.train_type, s.direction)].supervision(
+            s.front_m, s.tail_m, s.ma_m, s.stop_m)
+        result = supervise(sup, s.front_m, s.speed_mps)
         if self.rows is not None:
             self.rows.append((s.vehicle_id, s.direction, time_s, s.front_m, s.speed_mps,
                               result.p_mps, result.w_mps, result.sbi_mps, result.ebi_mps, s.ma_m))
@@ -96,7 +99,7 @@ class EtcsSupervisor:
             self._start(s.vehicle_id, "sbi")
             return max(s.speed_mps - stock.service_decel_mps2 * self.dt_s, 0.0), binding
         self._intervening.pop(s.vehicle_id, None)
-        p_mps = self._p_curve_mps(onboard, s, result.p_mps)
+        p_mps = self._p_curve_mps(sup, s, result.p_mps)
         if p_mps < (RESUME_MPS if s.vehicle_id in self._halted else HALT_MPS):
             self._halted.add(s.vehicle_id)
             p_mps = 0.0
@@ -105,7 +108,7 @@ class EtcsSupervisor:
         return self._driver_mps(s, p_mps, stock.service_decel_mps2), binding
 
     @staticmethod
-    def _p_curve_mps(onboard: EtcsOnboard, s: Situation, p_now_mps: float) -> float:
+    def _p_curve_mps(sup: Supervision, s: Situation, p_now_mps: float) -> float:
         """The speed v on the P curve here, v = P(position, v) (P's delay distances at v).
 
         P falls as the speed it is computed with rises, so P(v_now) and v_now bracket the
@@ -114,7 +117,7 @@ class EtcsSupervisor:
         ``P_CURVE_TOL_MPS``) and the end on the permitted side (v <= P(v)) is taken.
         """
         def excess(v: float) -> float:
-            return onboard.speeds(s.front_m, s.tail_m, v, s.ma_m, s.stop_m)[0].p_mps - v
+            return supervise(sup, s.front_m, v).p_mps - v
 
         if p_now_mps == s.speed_mps or math.isinf(p_now_mps):
             return p_now_mps

@@ -64,14 +64,21 @@ class EtcsOnboard:
         self._grades = tuple(_floor_gradient(g) for g in track.grades_pct)
         self._track = track
 
-    def speeds(self, front_m: float, tail_m: float, speed_mps: float, ma_m: float,
-               stop_m: float | None) -> tuple[Result, Target | None]:
-        """EBI, SBI, W and P now; and the MA's target (to tell whether it binds)."""
+    def supervision(self, front_m: float, tail_m: float, ma_m: float, stop_m: float | None
+                    ) -> tuple[Supervision, Target | None]:
+        """The inputs of the train here (they do not depend on its speed), and the MA's target
+        (to tell whether it binds)."""
         horizon = ma_m if math.isfinite(ma_m) else front_m + LOOKAHEAD_M
         targets, ma_target = self._targets(front_m, tail_m, ma_m, stop_m, horizon)
         sup = Supervision(self._brakes.emergency, self._brakes.service, targets,
                           self._gradients(tail_m, horizon), self._brakes.w_s, self._brakes.p_s,
                           train_length_m=self._length_m)
+        return sup, ma_target
+
+    def speeds(self, front_m: float, tail_m: float, speed_mps: float, ma_m: float,
+               stop_m: float | None) -> tuple[Result, Target | None]:
+        """EBI, SBI, W and P now; and the MA's target."""
+        sup, ma_target = self.supervision(front_m, tail_m, ma_m, stop_m)
         return supervise(sup, front_m, speed_mps), ma_target
 
     def _targets(self, front_m: float, tail_m: float, ma_m: float, stop_m: float | None,

@@ -226,13 +226,13 @@ def write_plot(config: Path, plot: Path, case: EtcsCase, e: EtcsEvaluation) -> N
 
 
 def _write_chart(path: Path, case: EtcsCase, e: EtcsEvaluation) -> None:
-    """Draw, then write atomically (capacity.charts.save_figure)."""
+    """Draw, then write atomically (capacity.figure_files.write_figure)."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    from capacity.charts import save_figure
+    from capacity.figure_files import write_figure
 
     fig, (ax, ax_g) = plt.subplots(2, 1, sharex=True, figsize=(10.0, 6.5), height_ratios=[4.0, 1.3],
                                    constrained_layout=True)
@@ -242,7 +242,7 @@ def _write_chart(path: Path, case: EtcsCase, e: EtcsEvaluation) -> None:
     except BaseException:
         plt.close(fig)
         raise
-    save_figure(fig, path)
+    write_figure(fig, path)
 
 
 def _x_range(case: EtcsCase) -> tuple[float, float]:

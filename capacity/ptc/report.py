@@ -180,13 +180,13 @@ def write_plot(config: Path, plot: Path, case: PtcCase, p: Prediction) -> None:
 
 
 def _write_chart(path: Path, case: PtcCase, p: Prediction) -> None:
-    """Draw, then write atomically (capacity.charts.save_figure)."""
+    """Draw, then write atomically (capacity.figure_files.write_figure)."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    from capacity.charts import save_figure
+    from capacity.figure_files import write_figure
 
     fig, ax = plt.subplots(figsize=(10.0, 5.5), constrained_layout=True)
     try:
@@ -194,7 +194,7 @@ def _write_chart(path: Path, case: PtcCase, p: Prediction) -> None:
     except BaseException:
         plt.close(fig)
         raise
-    save_figure(fig, path)
+    write_figure(fig, path)
 
 
 def _draw(ax: Axes, case: PtcCase, p: Prediction) -> None:
