@@ -1,8 +1,10 @@
 """Build (and cache) the SUMO network of a corridor with netconvert.
 
 The cache folder is keyed by a hash of the generated plain XML, the netconvert options and the
-SUMO version, so netconvert only runs when one of them changes. A corridor with ``curves`` or
-``gradients`` adds ``CHAINAGE_LENGTH_OPTIONS`` (see ``netconvert_options``). A user network
+SUMO version, so netconvert only runs when one of them changes. A corridor with ``curves``,
+``gradients`` or ``single_track_m`` adds ``CHAINAGE_LENGTH_OPTIONS``; one with ``single_track_m``
+also makes the edges of its ``<name>.bidi.txt`` bidirectional (``SINGLE_TRACK_OPTION``; see
+``netconvert_options``). A user network
 (``networks.user``) is a ``BuiltNetwork`` too, referencing its files where they are. The default
 corridor is the dissertation's LRT example (Thurston, §4.2 line of 15 miles with a station each
 mile; §3.2 and Appendix C, 50 mph MAS).
@@ -27,12 +29,13 @@ from typing import Final
 
 import sumolib
 
-from networks.lrt import CorridorSpec, plain_xml_texts
+from networks.lrt import CorridorSpec, plain_paths, plain_xml_texts
 
 __all__ = [
     "CACHE_ENV_VAR",
     "CHAINAGE_LENGTH_OPTIONS",
     "NETCONVERT_OPTIONS",
+    "SINGLE_TRACK_OPTION",
     "BuiltNetwork",
     "build_network",
     "cache_key",
@@ -77,6 +80,13 @@ CHAINAGE_LENGTH_OPTIONS: Final = (
 )
 # fmt: on
 
+#: With single track, ``--railway.topology.all-bidi`` is true and this option names the file of
+#: edge ids it applies to (alone, all-bidi would make every rail edge bidirectional; the file
+#: alone does nothing, SUMO 1.28). netconvert adds each listed edge's reverse twin ``-<id>``
+#: and marks the pair ``bidi`` in the net.
+SINGLE_TRACK_OPTION: Final = "--railway.topology.all-bidi.input-file"
+_ALL_BIDI: Final = "--railway.topology.all-bidi"
+
 
 @dataclass(frozen=True, slots=True)
 class BuiltNetwork:
@@ -86,6 +96,8 @@ class BuiltNetwork:
     net file was reused rather than built by this call. ``stops`` names, per direction, the
     trainStop ids its trains serve in running order (a direction left out: every trainStop on
     its route). ``stop_dwell_s`` maps trainStop ids to their own dwell (others: the study's).
+    ``vclass`` is the SUMO vehicle class of its trains, one every route lane allows ("rail" on a
+    generated corridor; a user network's from its lanes, networks.user).
     """
 
     net_file: Path
@@ -95,6 +107,7 @@ class BuiltNetwork:
     cache_hit: bool = field(default=False, compare=False)
     stops: dict[str, tuple[str, ...]] = field(default_factory=dict, compare=False)
     stop_dwell_s: dict[str, float] = field(default_factory=dict, compare=False)
+    vclass: str = field(default="rail", compare=False)
 
     def __post_init__(self) -> None:
         if not self.routes or any(not edges for edges in self.routes.values()):
@@ -132,13 +145,17 @@ def sumo_version() -> str:
 
 
 def netconvert_options(spec: CorridorSpec) -> tuple[str, ...]:
-    """``NETCONVERT_OPTIONS``, plus ``CHAINAGE_LENGTH_OPTIONS`` for curves or gradients.
+    """``NETCONVERT_OPTIONS`` (all-bidi true with single track: ``SINGLE_TRACK_OPTION``), plus
+    ``CHAINAGE_LENGTH_OPTIONS`` for curves, gradients or single track.
 
     >>> netconvert_options(default_corridor()) == NETCONVERT_OPTIONS
     True
     """
+    base = list(NETCONVERT_OPTIONS)
+    if spec.single_track_m:
+        base[base.index(_ALL_BIDI) + 1] = "true"
     extra = CHAINAGE_LENGTH_OPTIONS if spec.chainage_lengths else ()
-    return (*NETCONVERT_OPTIONS, *extra)
+    return (*base, *extra)
 
 
 def cache_key(spec: CorridorSpec) -> str:
@@ -164,8 +181,16 @@ def _write_atomic(path: Path, text: str) -> None:
     os.replace(tmp, path)
 
 
-def _run_netconvert(nod: Path, edg: Path, net: Path, options: tuple[str, ...]) -> None:
-    """Run netconvert into a temp file beside ``net`` and rename it; RuntimeError on failure."""
+def _run_netconvert(
+    nod: Path, edg: Path, net: Path, options: tuple[str, ...], bidi: Path | None
+) -> None:
+    """Run netconvert into a temp file beside ``net`` and rename it; RuntimeError on failure.
+
+    ``bidi`` is the file of edges to make bidirectional, needed if and only if the options turn
+    all-bidi on (``SINGLE_TRACK_OPTION``).
+    """
+    if (options[options.index(_ALL_BIDI) + 1] == "true") != (bidi is not None):
+        raise ValueError("all-bidi and the file of bidirectional edges go together")
     fd, tmp_name = tempfile.mkstemp(dir=net.parent, prefix=f".{net.stem}.", suffix=".net.xml")
     os.close(fd)
     tmp = Path(tmp_name)
@@ -178,6 +203,7 @@ def _run_netconvert(nod: Path, edg: Path, net: Path, options: tuple[str, ...]) -
         "-o",
         str(tmp),
         *options,
+        *((SINGLE_TRACK_OPTION, str(bidi)) if bidi is not None else ()),
     ]
     try:
         result = subprocess.run(command, capture_output=True, text=True, check=False)
@@ -197,13 +223,13 @@ def build_network(spec: CorridorSpec, cache_dir: Path | None = None) -> BuiltNet
     options = netconvert_options(spec)
     folder = (cache_dir or default_cache_dir()) / f"{spec.name}-{_digest(texts, options)}"
     folder.mkdir(parents=True, exist_ok=True)
-    paths = {k: folder / f"{spec.name}.{k}.xml" for k in texts}
+    paths = plain_paths(spec, folder, texts)
     for key, path in paths.items():
         _write_atomic(path, texts[key])
     net = folder / f"{spec.name}.net.xml"
     cache_hit = net.exists()
     if not cache_hit:
-        _run_netconvert(paths["nod"], paths["edg"], net, options)
+        _run_netconvert(paths["nod"], paths["edg"], net, options, paths.get("bidi"))
     return BuiltNetwork(
         net, paths["add"], routes, spec, cache_hit, stop_dwell_s=spec.stop_dwell_s()
     )

@@ -1,4 +1,4 @@
-"""The compact description of a double-track corridor: ``CorridorSpec`` and its checks.
+"""The compact description of a corridor: ``CorridorSpec`` and its checks.
 
 The default line (Thurston, §4.2: "the line is 15 miles in length, with a station stop each mile";
 §3.2 and Appendix C: maximum authorised speed 50 mph) is 24140.16 m of double track with 16
@@ -22,6 +22,12 @@ them) and become its points (``networks.geometry.gradient_profile_m``). With ``g
 Signals are laid by distance in the running direction from the direction's first station's
 stopping point (``signal_distances_m``); see ``networks.lrt``.
 
+Single track. ``single_track_m`` lists ``(start_m, end_m)`` chainage intervals of single track
+(empty: double track throughout); the gaps between them are passing loops. Layout in
+``networks.lrt``, rules in ``networks.single_track_rules``. The field is left out of the repr
+while empty, so a double-track corridor's repr (which run keys hash) is what it was before the
+field existed.
+
 >>> spec = CorridorSpec(speed_limits=((600.0, 1000.0, 16.0),), curves=((2000.0, 2500.0, 500.0),))
 >>> spec.cut_chainages_m()
 (600.0, 1000.0, 2000.0, 2500.0)
@@ -38,7 +44,7 @@ from __future__ import annotations
 import math
 import re
 from bisect import bisect_left
-from dataclasses import dataclass
+from dataclasses import dataclass, fields
 from itertools import pairwise
 from typing import Final
 
@@ -49,12 +55,14 @@ from networks.geometry import (
     gradient_profile_m,
     section_value,
 )
+from networks.single_track_rules import SWITCH_LENGTH_M, check_single_track
 
 __all__ = [
     "DIRECTIONS",
     "MAS_50_MPH_MPS",
     "M_PER_MILE",
     "STARTER_SIGNAL_OFFSET_M",
+    "SWITCH_LENGTH_M",
     "CorridorSpec",
 ]
 
@@ -73,7 +81,7 @@ def _require(ok: bool, message: str) -> None:
 
 @dataclass(frozen=True, slots=True)
 class CorridorSpec:
-    """Geometry of a double-track corridor; see the module docstring for the layout.
+    """Geometry of a corridor; see the module docstring for the layout.
 
     ``elevation_profile_m`` holds ``(chainage_m, elevation_m)`` points, interpolated linearly and
     held constant beyond the ends; empty means flat at z = 0. ``block_length_m`` and
@@ -81,7 +89,8 @@ class CorridorSpec:
     ``speed_limits`` (m/s), ``gradients`` (%) and ``curves`` (radius, m) are sections
     ``(start_m, end_m, value)``. ``station_positions_m`` (0 first, strictly increasing, the last
     at ``line_length_m``) replaces the regular ``station_spacing_m``; ``station_dwell_s`` has
-    one dwell per station in geographic order.
+    one dwell per station in geographic order. ``single_track_m`` are the ``(start_m, end_m)``
+    chainage intervals of single track (empty: double track).
     """
 
     name: str = "lrt"
@@ -101,6 +110,12 @@ class CorridorSpec:
     curves: tuple[Section, ...] = ()
     station_dwell_s: tuple[float, ...] | None = None
     station_positions_m: tuple[float, ...] | None = None
+    single_track_m: tuple[tuple[float, float], ...] = ()
+
+    def __repr__(self) -> str:
+        """The dataclass repr, without ``single_track_m`` while it is empty (module docstring)."""
+        shown = [f.name for f in fields(self) if f.name != "single_track_m" or self.single_track_m]
+        return f"{type(self).__qualname__}({', '.join(f'{n}={getattr(self, n)!r}' for n in shown)})"
 
     def __post_init__(self) -> None:
         self._normalise()
@@ -118,6 +133,10 @@ class CorridorSpec:
         )
         self._check_sections()
         self._check_signals()
+        check_single_track(
+            self.single_track_m, self.station_chainages_m, self.platform_length_m,
+            self.cut_chainages_m(),
+        )  # fmt: skip
 
     def _normalise(self) -> None:
         """Lists (as a study's TOML gives them) become tuples of floats, so the spec hashes."""
@@ -127,6 +146,11 @@ class CorridorSpec:
             except (TypeError, ValueError):
                 raise ValueError(f"{name}: sections are (start_m, end_m, value) numbers") from None
             object.__setattr__(self, name, sections)
+        try:
+            intervals = tuple(tuple(float(v) for v in i) for i in self.single_track_m)
+        except (TypeError, ValueError):
+            raise ValueError("single_track_m: intervals are (start_m, end_m) numbers") from None
+        object.__setattr__(self, "single_track_m", intervals)
         for name in ("station_dwell_s", "station_positions_m"):
             if (values := getattr(self, name)) is not None:
                 try:
@@ -261,8 +285,9 @@ class CorridorSpec:
 
     @property
     def chainage_lengths(self) -> bool:
-        """Whether edges get explicit chainage lengths (``gradients`` or ``curves`` given)."""
-        return bool(self.gradients or self.curves)
+        """Whether edges get explicit chainage lengths (``gradients``, ``curves`` or
+        ``single_track_m`` given)."""
+        return bool(self.gradients or self.curves or self.single_track_m)
 
     def signal_distances_m(self, direction: str = "up") -> tuple[float, ...]:
         """Signals by distance from the first station's stopping point, running direction.

@@ -1,23 +1,24 @@
-"""Plain-XML generator for a double-track corridor (``networks.corridor.CorridorSpec``).
+"""Plain-XML generator for a corridor (``networks.corridor.CorridorSpec``).
 
 Layout. "up" runs with chainage increasing, "down" with it decreasing ``track_spacing_m`` to the
-left of "up" (right-hand running); the two tracks share no edge or node. On straight track
-chainage is the x coordinate ("up" on y = 0, "down" on y = track_spacing_m); ``curves`` bend both
-tracks and move everything beyond them (``networks.geometry``). Edge ids follow the running
-order: ``<dir>_00`` is the entry track up to the direction's first station, ``<dir>_01`` ..
-``<dir>_15`` leave its 1st .. 15th station, ``<dir>_exit`` leaves the last one. Each station has
-one ``<trainStop>`` per direction on the edge ending at it. Node z gives the elevation (flat
+left of "up" (right-hand running); on double track the two tracks share no edge or node. On
+straight track chainage is the x coordinate ("up" on y = 0, "down" on y = track_spacing_m);
+``curves`` bend both tracks and move everything beyond them (``networks.geometry``). Edge ids
+follow the running order: ``<dir>_00`` is the entry track up to the direction's first station,
+``<dir>_01`` .. ``<dir>_15`` leave its 1st .. 15th station, ``<dir>_exit`` leaves the last one.
+Each station has one ``<trainStop>`` per direction on the edge ending at it (down on a single
+track: see below). Node z gives the elevation (flat
 unless ``elevation_profile_m`` or ``gradients`` say otherwise); elevation breaks and arc points
 are shape points of the edges.
 
 Sections. The ends of speed sections and curves split their edge with a ``priority`` node
 ``<major>_cut<k>`` (like a signal, below); an edge's speed is its section's, else the MAS. With
-``gradients`` or ``curves`` every edge states the chainage it spans as its ``length`` (its 3D
-shape differs: arcs are chords, the offset "down" arc is shorter or longer, grades are longer,
-coordinates beyond a curve are rounded), so SUMO's route lengths are chainage plus the 0.1 m
-junction lanes; ``networks.build`` then also builds minimal junction shapes, so no edge is cut
-back at a bend. A corridor with only ``elevation_profile_m`` keeps SUMO's 3D shape lengths, as it
-did before those fields existed.
+``gradients``, ``curves`` or ``single_track_m`` every edge states the chainage it spans as its
+``length`` (its 3D shape differs: arcs are chords, the offset "down" arc is shorter or longer,
+grades and turnouts are longer, coordinates beyond a curve are rounded), so SUMO's route
+lengths are chainage plus the 0.1 m junction lanes; ``networks.build`` then also builds minimal
+junction shapes, so no edge is cut back at a bend. A corridor with only
+``elevation_profile_m`` keeps SUMO's 3D shape lengths, as it did before those fields existed.
 
 Signals. Both directions get the same signals, by distance in the running direction from their
 first station's stopping point (the station node): the starter at ``STARTER_SIGNAL_OFFSET_M``, then
@@ -29,6 +30,40 @@ it. Station nodes are otherwise ``priority`` nodes. The grid is laid in chainage
 positions add a ~0.1 m internal lane at every junction (``networks.trackdb`` reads the signals'
 route positions back from the built network).
 
+Single track (``single_track_m``; pieces in ``networks.single_track``, rules in
+``networks.single_track_rules``). Assumptions:
+
+- On an interval the up track is the single track, straight through, split at the interval's
+  ends (the switches). Its edges there are listed in ``<name>.bidi.txt``; netconvert makes each
+  bidirectional (``networks.build``: ``--railway.topology.all-bidi true`` with
+  ``--railway.topology.all-bidi.input-file``), adding the reverse twin ``-<edge>`` and marking
+  the pair ``bidi``. The up route is the same edges as on double track.
+- Down leaves its own track by the turnout ``down_single<k>_in`` (k: the interval's number, in
+  chainage order), ``SWITCH_LENGTH_M`` (50 m) of chainage from its own track to the switch at
+  the interval's end, runs on the twins and rejoins its own track by ``down_single<k>_out``, 50 m
+  beyond the switch at the start. The turnouts lie in the loops: the single track is exactly the
+  interval, a loop is at least 100 m. Down's own pieces there are not built; its other edges
+  keep their double-track names (its route may go on from ``down_single1_out`` to
+  ``down_14b1``). A turnout is taken at line speed (``speed_limits`` can slow it) and may not
+  hold a section end; it has explicit chainage length (below).
+- A station in a loop is as on double track. A station whose up platform (``platform_length_m``
+  before its node) lies on the single track has one platform: up stops at its up end (the node,
+  as everywhere), down at its down end, ``platform_length_m`` earlier in chainage, with its
+  trainStop ``down_st<nn>`` on the twin of the up platform's edge (its start at the node). An
+  interval end may not lie on an up platform, a turnout or interval not on a down platform of a
+  loop station; the first and last stations (and so the entry and exit tracks) stay on double
+  track.
+- Signals. A rail_signal node on the single track controls both ways, so with ``block_length_m``
+  or ``signal_offsets_m`` both directions share an interval's signals: one at each switch and,
+  with ``block_length_m``, evenly between them at most a block apart, or with
+  ``signal_offsets_m`` both directions' listed signals inside the interval; one that would stand
+  on a single-track platform moves to the platform's nearer end. Each direction keeps its own
+  signals elsewhere, less those within 50 m of where it leaves or rejoins its own track (up: the
+  interval; down: the interval and its turnouts), so no block is a metre long. Down's signal
+  list in ``networks.trackdb`` is its own plus the shared ones its route crosses.
+- Lengths: single track implies chainage lengths (as ``gradients`` or ``curves`` do), so both
+  routes are chainage plus 0.1 m per junction (down's turnouts cover their 50 m of chainage).
+
 >>> spec = CorridorSpec(name="tiny", line_length_m=2000.0, n_stations=3, station_spacing_m=1000.0)
 >>> nodes, edges, routes = corridor_layout(spec)
 >>> routes["up"]
@@ -38,13 +73,16 @@ route positions back from the built network).
 >>> slow = dataclasses.replace(spec, speed_limits=((500.0, 700.0, 10.0),))
 >>> corridor_layout(slow)[2]["up"][:5]
 ('up_00', 'up_01', 'up_01b1', 'up_01b2', 'up_02')
+>>> single = dataclasses.replace(spec, single_track_m=((300.0, 1600.0),))  # Station 2 on it
+>>> corridor_layout(single)[2]["down"][1:7]
+('down_01', 'down_single1_in', '-up_02', '-up_01b1', 'down_single1_out', 'down_02b1')
 """
 
 from __future__ import annotations
 
 import dataclasses
 import math
-from collections.abc import Iterator
+from collections.abc import Iterable, Iterator
 from dataclasses import dataclass
 from itertools import pairwise
 from pathlib import Path
@@ -53,61 +91,48 @@ from xml.sax.saxutils import quoteattr
 
 from networks.corridor import DIRECTIONS, STARTER_SIGNAL_OFFSET_M, CorridorSpec
 from networks.geometry import CHAINAGE_TOL_M, Alignment
+from networks.plain import PlainEdge, PlainNode
+from networks.single_track import (
+    bidi_edge_ids,
+    down_over_single_track,
+    track_cuts_m,
+    track_signals_m,
+)
 
 __all__ = [
     "DIRECTIONS",
+    "PLAIN_FILE_SUFFIXES",
     "STARTER_SIGNAL_OFFSET_M",
     "CorridorSpec",
     "PlainEdge",
     "PlainNode",
     "PlainXml",
     "corridor_layout",
+    "plain_paths",
     "plain_xml_texts",
     "write_plain_xml",
 ]
 
 _CHAINAGE_TOL_M: Final = CHAINAGE_TOL_M
-
-
-@dataclass(frozen=True, slots=True)
-class PlainNode:
-    """One node of the plain XML at a chainage (x = chainage on straight track)."""
-
-    node_id: str
-    x_m: float
-    y_m: float
-    z_m: float
-    node_type: str
-    chainage_m: float
-
-
-@dataclass(frozen=True, slots=True)
-class PlainEdge:
-    """One edge; ``inner_chainages_m`` are its shape points strictly inside it (elevation breaks
-    and arc points, running order), ``inner_points`` their (x, y, z).
-
-    ``station_number`` is the (geographic) number of the station the edge ends at, if any;
-    ``span_m`` is the chainage it covers.
-    """
-
-    edge_id: str
-    from_node: str
-    to_node: str
-    inner_chainages_m: tuple[float, ...]
-    station_number: int | None
-    speed_mps: float
-    span_m: float
-    inner_points: tuple[tuple[float, float, float], ...]
+#: File name ending of each text of ``plain_xml_texts`` ("bidi": only with single track).
+PLAIN_FILE_SUFFIXES: Final = {
+    "nod": "nod.xml",
+    "edg": "edg.xml",
+    "add": "add.xml",
+    "bidi": "bidi.txt",
+}
 
 
 @dataclass(frozen=True, slots=True)
 class PlainXml:
-    """The written files and each direction's route (edge ids in running order)."""
+    """The written files and each direction's route (edge ids in running order); ``bidi_file``
+    lists the edges netconvert makes bidirectional (None: double track throughout)."""
 
     nod_file: Path
     edg_file: Path
     add_file: Path
     routes: dict[str, tuple[str, ...]]
+    bidi_file: Path | None
 
 
 @dataclass(frozen=True, slots=True)
@@ -121,11 +146,13 @@ class _Major:
 
 @dataclass(frozen=True, slots=True)
 class _Track:
-    """One direction's track: the spec, the plan and the offset from the reference line."""
+    """One direction's track: the spec, the plan, the offset from the reference line and the
+    chainages where its edges are split (``networks.single_track.track_cuts_m``)."""
 
     spec: CorridorSpec
     plan: Alignment
     direction: str
+    cuts_m: tuple[float, ...]
 
     @property
     def sign(self) -> float:
@@ -181,7 +208,7 @@ def _section(
     sig_m = [x for x in signals_m if inside(x)]
     cut_m = [
         x
-        for x in sorted(t.spec.cut_chainages_m(), key=lambda c: t.sign * c)
+        for x in sorted(t.cuts_m, key=lambda c: t.sign * c)
         if inside(x) and all(abs(x - s) > _CHAINAGE_TOL_M for s in sig_m)
     ]
     inner = sorted(
@@ -193,8 +220,8 @@ def _section(
         _edge(t, major.edge_id + (f"b{k}" if k else ""), start, end)
         for k, (start, end) in enumerate(pairwise([a, *inner, b]))
     ]
-    if following.station_number is not None:
-        edges[-1] = dataclasses.replace(edges[-1], station_number=following.station_number)
+    if (number := following.station_number) is not None:
+        edges[-1] = dataclasses.replace(edges[-1], station_number=number, stop_id=b.node_id)
     return inner, edges
 
 
@@ -212,16 +239,17 @@ def _edge(t: _Track, edge_id: str, start: PlainNode, end: PlainNode) -> PlainEdg
     speed_mps = t.spec.speed_mps((from_m + to_m) / 2.0)
     points = tuple(t.point(c) for c in inner_m)
     return PlainEdge(
-        edge_id, start.node_id, end.node_id, tuple(inner_m), None, speed_mps, hi - lo, points
-    )
+        edge_id, start.node_id, end.node_id, tuple(inner_m), None, None, False, speed_mps,
+        hi - lo, points, None,
+    )  # fmt: skip
 
 
 def _direction_layout(
     spec: CorridorSpec, plan: Alignment, direction: str
 ) -> tuple[list[PlainNode], list[PlainEdge], tuple[str, ...]]:
-    """Nodes, edges and route of one direction."""
-    t = _Track(spec, plan, direction)
-    signals_m = _signal_chainages_m(t)
+    """Nodes, edges and route of one direction on its own track."""
+    t = _Track(spec, plan, direction, track_cuts_m(spec, direction))
+    signals_m = track_signals_m(spec, direction, _signal_chainages_m(t))
     majors = _majors(t, signals_m)
     nodes: list[PlainNode] = []
     edges: list[PlainEdge] = []
@@ -236,16 +264,16 @@ def _direction_layout(
 def corridor_layout(
     spec: CorridorSpec,
 ) -> tuple[list[PlainNode], list[PlainEdge], dict[str, tuple[str, ...]]]:
-    """Nodes, edges and routes of both directions."""
+    """Nodes, edges and routes of both directions (down over the single track, if any)."""
     plan = Alignment(spec.curves)
-    nodes: list[PlainNode] = []
-    edges: list[PlainEdge] = []
-    routes: dict[str, tuple[str, ...]] = {}
-    for direction in DIRECTIONS:
-        d_nodes, d_edges, routes[direction] = _direction_layout(spec, plan, direction)
-        nodes += d_nodes
-        edges += d_edges
-    return nodes, edges, routes
+    layouts = {d: _direction_layout(spec, plan, d) for d in DIRECTIONS}
+    if spec.single_track_m:
+        up, down = layouts["up"], layouts["down"]
+        d_nodes, d_edges = down_over_single_track(spec, plan, up[:2], down[:2])
+        layouts["down"] = (d_nodes, d_edges, tuple(e.edge_id for e in d_edges))
+    nodes = [n for d in DIRECTIONS for n in layouts[d][0]]
+    edges = [e for d in DIRECTIONS for e in layouts[d][1]]
+    return nodes, edges, {d: layouts[d][2] for d in DIRECTIONS}
 
 
 def _num(value: float) -> str:
@@ -282,7 +310,7 @@ def _lane_length_m(
 def _edges_xml(spec: CorridorSpec, nodes: list[PlainNode], edges: list[PlainEdge]) -> Iterator[str]:
     by_id = {n.node_id: n for n in nodes}
     yield "<edges>"
-    for e in edges:
+    for e in (e for e in edges if e.bidi_of is None):  # netconvert makes the reverse twins
         length_m, explicit = _lane_length_m(spec, by_id, e)
         extra = f' length="{_num(length_m)}"' if explicit else ""
         if e.inner_points:
@@ -296,23 +324,25 @@ def _edges_xml(spec: CorridorSpec, nodes: list[PlainNode], edges: list[PlainEdge
 
 
 def _stops_xml(spec: CorridorSpec, nodes: list[PlainNode], edges: list[PlainEdge]) -> Iterator[str]:
-    """One trainStop per station and direction, its end at the end of the edge."""
+    """One trainStop per station and direction, its end at the end of the edge (at its start
+    for down's on a single track)."""
     by_id = {n.node_id: n for n in nodes}
     yield "<additional>"
     for e in edges:
         if e.station_number is None:
             continue
         length_m, _ = _lane_length_m(spec, by_id, e)
+        end_m = spec.platform_length_m if e.platform_at_start else length_m
         yield (
-            f'    <trainStop id="{e.to_node}" lane="{e.edge_id}_0" '
-            f'startPos="{_num(length_m - spec.platform_length_m)}" endPos="{_num(length_m)}" '
+            f'    <trainStop id="{e.stop_id}" lane="{e.edge_id}_0" '
+            f'startPos="{_num(end_m - spec.platform_length_m)}" endPos="{_num(end_m)}" '
             f'name={quoteattr(f"Station {e.station_number}")} friendlyPos="true"/>'
         )
     yield "</additional>"
 
 
 def plain_xml_texts(spec: CorridorSpec) -> tuple[dict[str, str], dict[str, tuple[str, ...]]]:
-    """File suffix ("nod", "edg", "add") -> XML text, and the routes."""
+    """Text key ("nod", "edg", "add", with single track "bidi") -> text, and the routes."""
     nodes, edges, routes = corridor_layout(spec)
     parts = {
         "nod": _nodes_xml(nodes),
@@ -320,14 +350,23 @@ def plain_xml_texts(spec: CorridorSpec) -> tuple[dict[str, str], dict[str, tuple
         "add": _stops_xml(spec, nodes, edges),
     }
     header = '<?xml version="1.0" encoding="UTF-8"?>\n'
-    return {k: header + "\n".join(v) + "\n" for k, v in parts.items()}, routes
+    texts = {k: header + "\n".join(v) + "\n" for k, v in parts.items()}
+    if spec.single_track_m:
+        texts["bidi"] = "".join(f"{edge_id}\n" for edge_id in bidi_edge_ids(edges))
+    return texts, routes
+
+
+def plain_paths(spec: CorridorSpec, out_dir: Path, keys: Iterable[str]) -> dict[str, Path]:
+    """``<out_dir>/<name>.<suffix>`` of each text key (``PLAIN_FILE_SUFFIXES``)."""
+    return {k: out_dir / f"{spec.name}.{PLAIN_FILE_SUFFIXES[k]}" for k in keys}
 
 
 def write_plain_xml(spec: CorridorSpec, out_dir: Path) -> PlainXml:
-    """Write ``<name>.nod.xml``, ``<name>.edg.xml`` and ``<name>.add.xml`` into ``out_dir``."""
+    """Write ``<name>.nod.xml``, ``<name>.edg.xml``, ``<name>.add.xml`` (and with single track
+    ``<name>.bidi.txt``) into ``out_dir``."""
     texts, routes = plain_xml_texts(spec)
     out_dir.mkdir(parents=True, exist_ok=True)
-    paths = {k: out_dir / f"{spec.name}.{k}.xml" for k in texts}
+    paths = plain_paths(spec, out_dir, texts)
     for key, path in paths.items():
         path.write_text(texts[key], encoding="utf-8")
-    return PlainXml(paths["nod"], paths["edg"], paths["add"], routes)
+    return PlainXml(paths["nod"], paths["edg"], paths["add"], routes, paths.get("bidi"))

@@ -2,12 +2,13 @@
 
 The SUMO network is the single source of truth: edge and internal-lane lengths (each junction adds
 a ~0.1 m internal lane that counts in ``vehicle.getDistance``), lane speeds for the speed limits,
-lane shape z for the grades, lane shapes in plan for the curves, the ``<trainStop>`` elements of
-the additional file for the stations, and the ``rail_signal`` junctions for the signals (at the
-end of the edge entering one). Only the direction's edge list comes from ``BuiltNetwork.routes``,
-and it is checked against the network's connections; ``BuiltNetwork.stops``, if it names the
-direction's stations, must match the trainStops found on the route, in order; a station's
-``dwell_s`` is its entry in ``BuiltNetwork.stop_dwell_s`` (None: the timetable's).
+lane shape z for the grades, lane shapes in plan for the curves, the ``<trainStop>`` (or
+``<busStop>``) elements of the additional file for the stations, and the ``rail_signal``
+junctions for the signals (at the end of the edge entering one). Only the direction's edge list
+comes from ``BuiltNetwork.routes``, and it is checked against the network's connections;
+``BuiltNetwork.stops``, if it names the direction's stations, must match the stops found on the
+route, in order; a station's ``dwell_s`` is its entry in ``BuiltNetwork.stop_dwell_s`` (None: the
+timetable's).
 
 Speeds. A junction lane takes the lowest of its own speed and its neighbours' (netconvert gives
 it the mean of the two edges'), so a lower limit starts where its edge's junction does.
@@ -17,16 +18,19 @@ length differs from its 3D shape's) has its run scaled by length / 2D shape leng
 corridor generator states chainage lengths, and the offset "down" track on a curve is longer
 or shorter in plan than the chainage it covers.
 
-Curves (TTCI PBEA v3.3 F3.4.2, Figure F14): the route's shape points in plan, each with its route
-position; the heading change at each point; consecutive points turning the same way by more
-than ``MIN_TURN_RAD`` form one curve, from its first to its last point, with radius = that
-length / the heading turned (exact for the generator's arcs, whose chords end on the arc). A
-lone turning point (a kink) is a curve over half the shorter segment either side of it.
+Curves (TTCI PBEA v3.3 F3.4.2, Figure F14): the route's chords (shape segments) in plan, each
+with its route positions; the heading change from each chord to the next; consecutive changes
+the same way by more than ``MIN_TURN_RAD`` form one curve, from its first to its last turning
+point, with radius = that length / the heading turned (exact for the generator's arcs, whose
+chords end on the arc). A lone turning point (a kink) is a curve over half the shorter chord
+either side of it. A segment with no length along the route or in plan has no heading: in a net
+without junction-internal lanes (netconvert ``--no-internal-links``) an edge's last point and
+the next edge's first can differ in plan at one route position, and the turn there is the
+change from the one edge's last chord to the next edge's first.
 """
 
 from __future__ import annotations
 
-import dataclasses
 import math
 from collections.abc import Iterator, Sequence
 from dataclasses import dataclass
@@ -38,13 +42,14 @@ import sumolib
 from capacity.model.track import CurveSection, Station, TrackDatabase
 from networks.build import BuiltNetwork
 
-__all__ = ["MIN_TURN_RAD", "track_database"]
+__all__ = ["MIN_TURN_RAD", "STOP_ELEMENTS", "track_database"]
 
 _SAME_VALUE_TOL: Final = 1e-9
 _GRADE_TOL_PCT: Final = 1e-4  # z has 6 decimals: 2e-6 m over a 10 m chord is 2e-5 %
 _EXPLICIT_LENGTH_TOL_M: Final = 1e-3  # lane length vs 3D shape length (6-decimal coordinates)
 _SAME_POINT_M: Final = 1e-6
 MIN_TURN_RAD: Final = 1e-5  # a shape point turning less is on tangent track (6-decimal coordinates)
+STOP_ELEMENTS: Final = ("trainStop", "busStop")  # the stops a station can be
 
 
 @dataclass(frozen=True, slots=True)
@@ -174,38 +179,35 @@ def _speed_sections(pieces: Sequence[_Piece]) -> list[tuple[float, float]]:
 
 
 @dataclass(frozen=True, slots=True)
-class _PlanPoint:
-    """A distinct shape point in plan: the route positions where the route reaches and leaves it
-    (they differ at a junction, whose 0.1 m lane has no extent)."""
+class _Chord:
+    """A shape segment with extent both along the route and in plan, and its heading."""
 
-    first_m: float
-    last_m: float
-    x_m: float
-    y_m: float
+    start_m: float
+    end_m: float
+    heading_rad: float
 
 
-def _plan_points(pieces: Sequence[_Piece]) -> list[_PlanPoint]:
-    """The route's distinct shape points in plan, in running order."""
-    points: list[_PlanPoint] = []
+def _chords(pieces: Sequence[_Piece]) -> list[_Chord]:
+    """The route's chords in running order. A segment without extent in plan (a junction lane
+    on the node point) or along the route (the gap across a junction without internal lanes)
+    has no heading of its own and is left out: the turn there is between its neighbours."""
+    chords = []
     for p in pieces:
-        for pos_m, (x, y, _) in p.points():
-            if points and math.dist((points[-1].x_m, points[-1].y_m), (x, y)) <= _SAME_POINT_M:
-                points[-1] = dataclasses.replace(points[-1], last_m=pos_m)
-            else:
-                points.append(_PlanPoint(pos_m, pos_m, x, y))
-    return points
+        for (a_m, a), (b_m, b) in pairwise(p.points()):
+            if b_m - a_m > _SAME_POINT_M and math.dist(a[:2], b[:2]) > _SAME_POINT_M:
+                chords.append(_Chord(a_m, b_m, math.atan2(b[1] - a[1], b[0] - a[0])))
+    return chords
 
 
-def _turns_rad(points: Sequence[_PlanPoint]) -> list[float]:
-    """Heading change at each inner point (+ left), wrapped to [-pi, pi)."""
-    headings = [math.atan2(b.y_m - a.y_m, b.x_m - a.x_m) for a, b in pairwise(points)]
-    return [(h1 - h0 + math.pi) % (2.0 * math.pi) - math.pi for h0, h1 in pairwise(headings)]
+def _turn_rad(before: _Chord, after: _Chord) -> float:
+    """Heading change from one chord to the next (+ left), wrapped to [-pi, pi)."""
+    return (after.heading_rad - before.heading_rad + math.pi) % (2.0 * math.pi) - math.pi
 
 
 def _curve_sections(pieces: Sequence[_Piece]) -> tuple[CurveSection, ...]:
-    """Curves of the route (module docstring); ``turns[k]`` is at ``points[k + 1]``."""
-    points = _plan_points(pieces)
-    turns = _turns_rad(points)
+    """Curves of the route (module docstring); ``turns[k]`` is between chords k and k + 1."""
+    chords = _chords(pieces)
+    turns = [_turn_rad(a, b) for a, b in pairwise(chords)]
     curves: list[CurveSection] = []
     i = 0
     while i < len(turns):
@@ -217,15 +219,11 @@ def _curve_sections(pieces: Sequence[_Piece]) -> tuple[CurveSection, ...]:
             j + 1 < len(turns) and abs(turns[j + 1]) > MIN_TURN_RAD and turns[j + 1] * turns[i] > 0
         ):
             j += 1
-        first, last = points[i + 1], points[j + 1]
-        start_m, end_m = first.last_m, last.first_m
-        if j == i:  # a kink
-            before_m, after_m = (
-                first.first_m - points[i].last_m,
-                points[i + 2].first_m - first.last_m,
-            )
-            half_m = min(before_m, after_m) / 2.0
-            start_m, end_m = first.first_m - half_m, first.last_m + half_m
+        start_m, end_m = chords[i + 1].start_m, chords[j].end_m
+        if j == i:  # a kink: over half the shorter chord either side of it
+            before, after = chords[i], chords[i + 1]
+            half_m = min(before.end_m - before.start_m, after.end_m - after.start_m) / 2.0
+            start_m, end_m = before.end_m - half_m, after.start_m + half_m
         turned_rad = sum(abs(t) for t in turns[i : j + 1])
         curves.append(CurveSection(start_m, end_m, radius_m=(end_m - start_m) / turned_rad))
         i = j + 1
@@ -249,9 +247,10 @@ def _served(stations: tuple[Station, ...], stops: tuple[str, ...] | None) -> tup
 def _stations(
     add_file: str, sumo_net: Any, start_by_edge_m: dict[str, float], dwell_s: dict[str, float]
 ) -> tuple[Station, ...]:
-    """The trainStops on this route, in running order, with their own dwell if they have one."""
+    """The stops on this route (trainStops, or busStops: older netconvert OSM imports write rail
+    stations as those), in running order, with their own dwell if they have one."""
     stations = []
-    for stop in sumolib.xml.parse(add_file, "trainStop"):
+    for stop in sumolib.xml.parse(add_file, list(STOP_ELEMENTS)):
         lane = sumo_net.getLane(stop.getAttribute("lane"))
         edge_id = lane.getEdge().getID()
         if edge_id not in start_by_edge_m:

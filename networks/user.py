@@ -16,12 +16,15 @@ study may give the same description as a table instead of the file::
 
 Nothing is built: ``user_network`` references the files in place (no netconvert), and
 ``networks.trackdb.track_database`` derives each direction's track database from them. Every
-route edge must have one lane (one track per direction). ``digest`` hashes the files and the
-description, so a run keyed on the line changes when either does.
+route edge must have one lane (one track per direction). The trains' SUMO vehicle class is the
+first of ``networks.track_graph.RAIL_CLASSES`` that every route lane allows ("rail", else
+"rail_urban", ..., "tram"). Stops may be busStops too (older netconvert OSM imports write rail
+stations as those). ``digest`` hashes the files and the description, so a run keyed on the line
+changes when either does.
 
 >>> line = load_user_line(EXAMPLE_FOLDER)
->>> line.name, [d.name for d in line.directions], line.mas_mps
-('example_user_line', ['up', 'down'], 22.352)
+>>> line.name, [d.name for d in line.directions], line.mas_mps, line.vclass
+('example_user_line', ['up', 'down'], 22.352, 'rail')
 >>> user_network(line).stops["up"]
 ('up_st01', 'up_st02', 'up_st03')
 """
@@ -39,6 +42,7 @@ from typing import Any, Final
 import sumolib
 
 from networks.build import BuiltNetwork
+from networks.track_graph import RAIL_CLASSES
 from networks.trackdb import track_database
 
 __all__ = [
@@ -78,7 +82,8 @@ class UserDirection:
 
 @dataclass(frozen=True, slots=True)
 class UserLine:
-    """A user network and its line description, resolved (files absolute, MAS known)."""
+    """A user network and its line description, resolved (files absolute, MAS and the trains'
+    SUMO vehicle class known)."""
 
     name: str
     net_file: Path
@@ -86,6 +91,7 @@ class UserLine:
     directions: tuple[UserDirection, ...]
     mas_mps: float
     digest: str
+    vclass: str = "rail"
 
     def __post_init__(self) -> None:
         names = [d.name for d in self.directions]
@@ -93,6 +99,8 @@ class UserLine:
             raise ValueError("a line needs one or more directions with distinct names")
         if not (math.isfinite(self.mas_mps) and self.mas_mps > 0.0):
             raise ValueError(f"mas_mps must be positive and finite, got {self.mas_mps}")
+        if self.vclass not in RAIL_CLASSES:
+            raise ValueError(f"vclass must be one of {list(RAIL_CLASSES)}, got {self.vclass!r}")
 
     @property
     def routes(self) -> dict[str, tuple[str, ...]]:
@@ -145,13 +153,27 @@ def _file(folder: Path, where: str, value: object, default: str) -> Path:
     return path.resolve()
 
 
-def _highest_speed_mps(net_file: Path, directions: tuple[UserDirection, ...]) -> float:
+def _route_edges(net_file: Path, directions: tuple[UserDirection, ...]) -> list[Any]:
+    """The sumolib edges of every route (ValueError naming those the network lacks)."""
     sumo_net = sumolib.net.readNet(str(net_file))
-    edges = {e for d in directions for e in d.route}
-    missing = sorted(e for e in edges if not sumo_net.hasEdge(e))
+    edges = sorted({e for d in directions for e in d.route})
+    missing = [e for e in edges if not sumo_net.hasEdge(e)]
     if missing:
         raise ValueError(f"{net_file.name}: route edges {missing} are not in the network")
-    return max(float(sumo_net.getEdge(e).getSpeed()) for e in edges)
+    return [sumo_net.getEdge(e) for e in edges]
+
+
+def _highest_speed_mps(edges: list[Any]) -> float:
+    return max(float(e.getSpeed()) for e in edges)
+
+
+def _vclass(net_file: Path, edges: list[Any]) -> str:
+    """The first rail vehicle class every route lane allows."""
+    for vclass in RAIL_CLASSES:
+        if all(lane.allows(vclass) for e in edges for lane in e.getLanes()):
+            return vclass
+    raise ValueError(f"{net_file.name}: no rail vehicle class {list(RAIL_CLASSES)} is allowed "
+                     "on every route edge")
 
 
 def _digest(paths: tuple[Path, ...], description: Mapping[str, Any]) -> str:
@@ -193,9 +215,12 @@ def load_user_line(folder: Path, description: Mapping[str, Any] | None = None) -
     mas = description.get("mas_mps")
     if mas is not None and not (_is_number(mas) and mas > 0):
         raise _fail(f"{source}: mas_mps", "must be a positive speed in m/s")
-    mas_mps = float(mas) if mas is not None else _highest_speed_mps(net_file, directions)
+    edges = _route_edges(net_file, directions)
+    mas_mps = float(mas) if mas is not None else _highest_speed_mps(edges)
     digest = _digest((net_file, add_file), description)
-    return UserLine(name, net_file, add_file, directions, mas_mps, digest)
+    return UserLine(
+        name, net_file, add_file, directions, mas_mps, digest, _vclass(net_file, edges)
+    )
 
 
 def user_network(line: UserLine, *, check: bool = True) -> BuiltNetwork:
@@ -216,6 +241,7 @@ def user_network(line: UserLine, *, check: bool = True) -> BuiltNetwork:
             for d in line.directions
             for stop, dwell_s in zip(d.stops or (), d.dwell_s or (), strict=False)
         },
+        vclass=line.vclass,
     )
     if check:
         for d in line.directions:

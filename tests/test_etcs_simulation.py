@@ -86,7 +86,7 @@ def test_train_halts_short_of_a_fixed_end_of_authority() -> None:
         for _ in range(400):
             sim.step()
             fronts.append(sim.controller.train("up_000").front_m)
-        etcs = sim.controller.etcs
+        etcs = sim.systems.etcs
         assert etcs is not None and etcs.sbi_interventions == etcs.ebi_interventions == 0
     assert max(fronts) < ma_m
     assert 0.0 < ma_m - fronts[-1] < 10.0

@@ -227,7 +227,7 @@ def _final_map(rain_start_s: float | None) -> np.ndarray:
         sim = Simulation(spec, tracks)
         while not sim.done:
             sim.step()
-        loop = sim.controller.adhesion
+        loop = sim.systems.adhesion
         assert loop is not None and loop.observations > 0
         stations = tracks["up"].stations
         segment_m = loop.maps["up"].rules.segment_m

@@ -17,13 +17,19 @@ from typing import Final
 
 import pytest
 
-from capacity.model.track_graph import Junction, JunctionKind, Movement, Section, TrackGraph
+from capacity.model.track_graph import (
+    Junction,
+    JunctionKind,
+    Movement,
+    Section,
+    TrackGraph,
+    single_track_runs,
+)
 from traci_control.interlocking import (
     Deadlock,
     Interlocking,
     InterlockingState,
     TrainOnRoute,
-    single_track_runs,
 )
 
 
@@ -134,6 +140,30 @@ def test_trains_the_same_way_share_the_lock() -> None:
     assert state.locks[0].holders == {"E1", "E2"}
 
 
+def test_a_train_waiting_first_is_not_overtaken_by_the_next_one_the_lock_s_way() -> None:
+    """E1 holds the single track; W waits for it; E2, after W in the timetable, may not join
+    E1's lock (it would keep W out for as long as trains come east), but E0, before W, may."""
+    lock = Interlocking(PASSING)
+    state, _ = lock.step(InterlockingState(), [train(PASSING, "E1", EAST, 800.0)])
+    trains = [train(PASSING, "E0", EAST, 290.0), train(PASSING, "E1", EAST, 900.0),
+              train(PASSING, "W", WEST, 290.0), train(PASSING, "E2", EAST, 250.0)]
+    state, grants = lock.step(state, trains)
+    assert grants["W"].limit_m == 300.0 and grants["W"].waits_for == {"E0", "E1"}
+    assert grants["E0"].limit_m == float("inf")
+    assert grants["E2"].limit_m == 300.0 and grants["E2"].waits_for == {"W"}
+
+
+def test_a_train_standing_at_its_limit_does_not_take_the_piece_beyond() -> None:
+    """W stands with its front at the start of the held single track (within the
+    controller's tolerance): it is not on ``-m`` and gets no hold of it."""
+    lock = Interlocking(PASSING)
+    state, _ = lock.step(InterlockingState(), [train(PASSING, "E", EAST, 400.0)])
+    west = train(PASSING, "W", WEST, 300.0 + 1e-6, standing=True)
+    state, grants = lock.step(state, [train(PASSING, "E", EAST, 400.0), west])
+    assert grants["W"].limit_m == 300.0
+    assert "-m" not in state.holds["W"].edges
+
+
 def test_a_merge_waits_until_the_other_tail_clears_the_junction() -> None:
     lock = Interlocking(MERGE)
     on_x = train(MERGE, "X", ("x", "z"), 1050.0)  # tail at 950: across the junction
@@ -171,3 +201,15 @@ def test_a_reservation_ahead_is_kept_against_a_train_walking_first() -> None:
                                   train(PASSING, "E", EAST, 295.0)])
     assert grants["W"].limit_m == 300.0
     assert grants["E"].limit_m == float("inf")
+
+
+def test_no_train_is_put_on_track_another_holds_or_locks_the_other_way() -> None:
+    """E holds the start of the single track ``m`` (and so its lock): W may not be put on ``m``
+    anywhere, not even far from E; a second train east may be put behind E (same way)."""
+    lock = Interlocking(PASSING)
+    state, _ = lock.step(InterlockingState(), [train(PASSING, "E", EAST, 350.0)])
+    west = PASSING.route(WEST)
+    assert lock.refuses(state, "W", [p for p in west if p.section == "m"])
+    assert not lock.refuses(state, "W", [p for p in west if p.section == "bW"])
+    assert not lock.refuses(state, "E2", [p for p in PASSING.route(EAST) if p.section == "aE"]
+                            ) or "aE" in {PASSING.section_of(e).id for e in state.holds["E"].edges}

@@ -72,7 +72,7 @@ def drive_to(spec: RunSpec, ma_offset_m: float, steps: int) -> tuple[Simulation,
         for _ in range(steps):
             sim.step()
             train = sim.controller.train("up_000")
-            freight = sim.controller.freight
+            freight = sim.systems.freight
             assert freight is not None
             trace.append((train.front_m, train.speed_mps, freight.handling("up_000")))
         return sim, ma_m, trace
@@ -84,7 +84,7 @@ def test_inattentive_engineer_is_stopped_short_by_ptc_enforcement() -> None:
     study = freight_study({"reaction_median_s": 10_000.0, "reaction_log_sd": 0.0})
     spec = spec_for(study, "fixed-block", 600.0, trains=1)
     sim, ma_m, trace = drive_to(spec, 6000.0, 900)
-    freight = sim.controller.freight
+    freight = sim.systems.freight
     assert freight is not None and freight.enforcements == 1 and freight.emergencies == 0
     fronts = [f for f, _, _ in trace]
     assert max(fronts) < ma_m
@@ -105,7 +105,7 @@ def test_adapted_ptc_stops_scattered_true_trains_short(seed: int) -> None:
                            "spreads": F2_SPREADS})
     spec = dataclasses.replace(spec_for(study, "fixed-block", 600.0, trains=1), seed=seed)
     sim, ma_m, trace = drive_to(spec, 6000.0, 900)
-    assert sim.controller.freight is not None and sim.controller.freight.enforcements == 1
+    assert sim.systems.freight is not None and sim.systems.freight.enforcements == 1
     assert trace[-1][1] == 0.0
     assert 0.0 < ma_m - trace[-1][0] < 250.0
 

@@ -109,7 +109,7 @@ def test_each_train_of_a_mix_has_its_own_on_board_sbd() -> None:
     from capacity.run.plans import run_spec
     from capacity.run.sweep import plans_of
     from capacity.study.schema import Study
-    from traci_control.simulation import make_authorities
+    from traci_control.onboard_systems import make_authorities
 
     study = Study.model_validate({
         "stocks": {"quick": {"name": "emu", "sbd": {"reaction_time_s": 2.0}}},

@@ -4,7 +4,7 @@ Every step, for every train (Thurston 2012 §6.5-6.7, Figure 17):
 
 1. **truth**: SUMO's braking of the train is capped at the true adhesion under it -- the lowest
    mu between its tail and front times g, and never above the brakes' capability (vType decel,
-   set with ``sumo_api.set_decel``);
+   set through the port, traci_control.port);
 2. **sensing**: the contaminant sensor reads the channels under the front with noise; while the
    train brakes or accelerates hard (|a| >= ``observe_accel_mps2``) the wheel-slip protection
    also sees the true adhesion, with noise (once per ``OBSERVATION_SPACING_M`` of travel), and
@@ -35,6 +35,7 @@ from capacity.core.units import G_MPS2
 from capacity.model.track import TrackDatabase
 from capacity.run.spec import AdhesionSetup
 from traci_control import sumo_api
+from traci_control.port import TrainPort
 
 #: Hard braking or traction yields an adhesion observation at most once per this much travel
 #: (one wheel-slip-protection reading per event; §6.6 had one every 3,300 ft on average).
@@ -74,8 +75,10 @@ class AdhesionLoop:
         max_decel_mps2: float,
         rules: MapRules | None,
         rng: np.random.Generator,
+        port: TrainPort = sumo_api,
     ) -> None:
         self._setup = setup
+        self._port = port
         self._max_decel_mps2 = max_decel_mps2
         self._rng = rng
         first = next(iter(tracks.values()))
@@ -127,7 +130,7 @@ class AdhesionLoop:
         """One step of truth, sensing, estimation and reporting; the braking cap it set."""
         decel = self.true_decel_mps2(direction, tail_m, front_m, time_s, brakes_mps2)
         if not abs(decel - self._decel_set.get(train_id, math.nan)) <= 1e-9:
-            sumo_api.set_decel(train_id, decel)
+            self._port.set_decel(train_id, decel)
             self._decel_set[train_id] = decel
         last_m, last_s = self._last_read.get(train_id, (-math.inf, -math.inf))
         moved = abs(front_m - last_m) >= SENSE_SPACING_M or time_s - last_s >= SENSE_INTERVAL_S

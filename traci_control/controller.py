@@ -1,93 +1,63 @@
 """The train-control loop: every step, for every train, MA -> permitted speed -> command.
 
-The controller owns the live per-train records (the one stateful layer besides SUMO).
-Each step it
+The controller owns the live per-train records (traci_control.live_train).  Each step it
   1. checks the safety invariants of the step just simulated against what it granted:
-     no front beyond the MA, no speed above the permitted speed + tolerance (in a run with
-     an adhesion field, a train over its curve while braking as hard as the rail allows is
+     no front beyond the MA, no speed above the permitted speed + tolerance (where the rail
+     may limit the brakes, a train over its curve while braking as hard as the rail allows is
      counted in ``brake_limited_steps`` instead);
-  2. asks the signalling scheme for every train's MA (per direction);
-  3. with an adhesion field, applies the true adhesion to the train's brakes and lets it
-     sense, estimate and report (traci_control.adhesion_loop);
-  4. advances each train's operating state machine (traci_control.trains);
-  5. combines civil speed limit, station stop and MA into the permitted speed -- the
-     adhesion scheme's on-board table chosen by the adhesion known ahead -- and commands it
-     with ``setSpeed`` (SUMO's own safe-speed check is off);
-  6. while the MA limits a train, tracks the approach's safety margin under the true
-     adhesion (capacity.run.records.Approach).
-In a PTC freight run (traci_control.freight) steps 3 and 5 are the freight loop's: the PTC
-enforcement, the engineer and the true air-brake physics set each train's speed; its approach
-margin is the distance from its front to the MA (at a stop: how far short it stopped).  A train
-with ETCS supervision gets step 5 from its on-board unit (traci_control.etcs_supervisor): the
-driver on the P curve, interventions at SBI and EBI.
+  2. asks the signalling scheme for every train's MA (per direction: following on the same
+     track) and, on a network with shared track or conflicting movements, lowers it to the
+     interlocking's limit (traci_control.route_authority: opposing trains, single-track
+     direction locks, junction conflicts);
+  3. advances each train's operating state machine (traci_control.trains) and works out the
+     ceiling its driver keeps to: civil speed limit and station stop;
+  4. hands every train to the run's supervision (traci_control.supervision: the on-board
+     model, the adhesion loop, ETCS or PTC freight), which says what to command SUMO;
+  5. while the MA limits a train, tracks the approach's safety margin
+     (capacity.run.records.Approach) and counts the time it is held, by the section its MA
+     ends on (the bottleneck: ``held_s``).
+SUMO is reached only through the port (traci_control.port): observe, set_speed.
 """
 
 from __future__ import annotations
 
 import math
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass, replace
 
 import numpy as np
 
-from capacity.braking.onboard import (
-    AuthorityModel,
-    SbdSupervisionModel,
-    ServiceBrakingModel,
-    line_speed_mps,
-)
-from capacity.braking.sbd_table import AdhesionTables
+from capacity.braking.onboard import ServiceBrakingModel, line_speed_mps
 from capacity.core.errors import SafetyViolation
-from capacity.model.stock import RollingStock
 from capacity.model.track import TrackDatabase
-from capacity.ptc.engineer import Handling
-from capacity.run.records import Approach
 from traci_control import sumo_api
-from traci_control.adhesion_loop import AdhesionLoop
-from traci_control.etcs_supervisor import EtcsSupervisor, Situation
-from traci_control.freight import FreightInput, FreightLoop
+from traci_control.live_train import ControlledTrain, close_approach, record_margin
+from traci_control.port import TrainPort
+from traci_control.route_authority import RouteAuthority, RoutedTrain, RouteSections
 from traci_control.schemes import SignallingScheme
-from traci_control.trains import (
-    Event,
-    Phase,
-    TrainState,
-    advance,
-    initial_state,
-    stop_target_m,
-)
+from traci_control.supervision import Command, Supervision, TrainStep
+from traci_control.trains import STANDSTILL_MPS, advance, initial_state, stop_target_m
 
 MA_TOLERANCE_M = 1e-6
-#: A freight train's handlings in which the MA is what it brakes for (an approach).
-BRAKING = (Handling.BRAKE, Handling.PENALTY, Handling.EMERGENCY)
 
-
-@dataclass(slots=True)
-class ControlledTrain:
-    vehicle_id: str
-    direction: str
-    scheduled_depart_s: float
-    depart_pos_m: float
-    length_m: float
-    state: TrainState
-    front_m: float = math.nan
-    speed_mps: float = 0.0
-    ma_m: float = math.inf
-    permitted_mps: float = math.inf
-    decel_cap_mps2: float = math.inf
-    train_type: int = 0  # index into the controller's mix
-    events: list[Event] = field(default_factory=list)
-    approach: list[float] | None = None  # [start_s, end_s, min_margin_m, speed_at_min_mps]
-    approaches: list[Approach] = field(default_factory=list)
+Trajectory = tuple[str, str, float, float, float, float, float, float]
 
 
 @dataclass(frozen=True, slots=True)
 class ControlRules:
-    service_decel_mps2: float
     dt_s: float
     dwell_s: float
     stopping: bool
     speed_tolerance_mps: float
-    max_decel_mps2: float  # the brakes' capability (the vType decel)
+
+
+@dataclass(frozen=True, slots=True)
+class TrainTypes:
+    """Per train type of the mix: service rate (the driver's curves), emergency rate (the
+    brakes' capability)."""
+
+    service_mps2: tuple[float, ...]
+    brakes_mps2: tuple[float, ...]
 
 
 class Controller:
@@ -95,31 +65,22 @@ class Controller:
         self,
         tracks: Mapping[str, TrackDatabase],
         scheme: Mapping[str, SignallingScheme],
-        authority: AuthorityModel | Sequence[AuthorityModel],
+        supervision: Supervision,
         rules: ControlRules,
-        adhesion: AdhesionLoop | None = None,
-        adhesion_tables: AdhesionTables | None = None,
-        mix: Sequence[RollingStock] = (),
-        freight: FreightLoop | None = None,
+        types: TrainTypes,
+        routes: RouteAuthority | None = None,
+        port: TrainPort = sumo_api,
+        sections: RouteSections | None = None,
     ) -> None:
-        self._tracks = tracks
-        self._freight = freight
-        self._etcs = EtcsSupervisor.of(tracks, mix, rules.dt_s)
-        self._scheme = scheme
-        self._rules = rules
-        self._adhesion = adhesion
-        self._adhesion_tables = adhesion_tables
-        # one supervision model per adhesion table, built once (looked up every step)
-        self._adhesion_models = [SbdSupervisionModel(t, rules.dt_s)
-                                 for t in (adhesion_tables.tables if adhesion_tables else ())]
+        self._tracks, self._scheme, self._supervision = tracks, scheme, supervision
+        self._rules, self._types, self._routes, self._port = rules, types, routes, port
+        self._sections = sections
         self.brake_limited_steps = 0
-        self.trajectories: list[tuple[str, str, float, float, float, float, float, float]] | None
-        self.trajectories = None  # a list when the run records them (record_trajectories)
-        # per train type of the mix: its service and emergency rates, its driver's curves
-        self._service_mps2 = [s.service_decel_mps2 for s in mix] or [rules.service_decel_mps2]
-        self._brakes_mps2 = [s.emergency_decel_mps2 for s in mix] or [rules.max_decel_mps2]
-        self._stations = [ServiceBrakingModel(b, rules.dt_s) for b in self._service_mps2]
-        self._authorities = list(authority) if isinstance(authority, Sequence) else [authority]
+        #: train-seconds trains were held by their MA, by the section it ended on (the one
+        #: they waited to enter); a train held at its starter counts on its first section
+        self.held_s: dict[str, float] = {}
+        self.trajectories: list[Trajectory] | None = None  # a list when the run records them
+        self._stations = [ServiceBrakingModel(b, rules.dt_s) for b in types.service_mps2]
         self._stops = {d: tuple(s.stop_pos_m for s in t.stations) for d, t in tracks.items()}
         self._dwells = {
             d: tuple(rules.dwell_s if s.dwell_s is None else s.dwell_s for s in t.stations)
@@ -138,41 +99,17 @@ class Controller:
         train_type: int = 0,
     ) -> None:
         """Take a train SUMO has just inserted (front at ``depart_pos_m``) under control."""
-        self._trains[vehicle_id] = ControlledTrain(
-            vehicle_id,
-            direction,
-            scheduled_depart_s,
-            depart_pos_m,
-            length_m,
-            initial_state(scheduled_depart_s),
-            train_type=train_type,
-        )
-        if self._freight is not None:
-            self._freight.admit(vehicle_id, direction, train_type)
-
-    @property
-    def freight(self) -> FreightLoop | None:
-        """The run's PTC freight loop, if it has one."""
-        return self._freight
+        train = ControlledTrain(vehicle_id, direction, scheduled_depart_s, depart_pos_m,
+                                length_m, initial_state(scheduled_depart_s),
+                                train_type=train_type)
+        self._trains[vehicle_id] = train
+        self._supervision.admit(train)
 
     def retire(self, vehicle_id: str) -> None:
         train = self._trains.pop(vehicle_id)
-        _close_approach(train)
-        if self._adhesion is not None:
-            self._adhesion.forget(vehicle_id)
-        if self._freight is not None:
-            self._freight.forget(vehicle_id)
+        close_approach(train)
+        self._supervision.forget(vehicle_id)
         self.finished.append(train)
-
-    @property
-    def adhesion(self) -> AdhesionLoop | None:
-        """The run's live adhesion (truth, estimators, maps), if it models adhesion."""
-        return self._adhesion
-
-    @property
-    def adhesion_observations(self) -> int:
-        """Adhesion observations the trains' estimators took so far."""
-        return 0 if self._adhesion is None else self._adhesion.observations
 
     @property
     def active(self) -> int:
@@ -182,74 +119,135 @@ class Controller:
         """The live record of a train in the network (KeyError once it has left)."""
         return self._trains[vehicle_id]
 
-    @property
-    def etcs(self) -> EtcsSupervisor | None:
-        """The run's ETCS on-board units, if any train has ETCS supervision."""
-        return self._etcs
+    def admits(self, vehicle_id: str, direction: str, scheduled_depart_s: float,
+               length_m: float, train_type: int) -> bool:
+        """Whether the starter signal lets a train be put on the track at its first station
+        now: its MA (scheme and interlocking) must lie ahead of its front there."""
+        front_m = self._tracks[direction].stations[0].stop_pos_m
+        trains = [t for t in self._trains.values() if t.direction == direction]
+        fronts = np.array([*(t.front_m for t in trains), front_m])
+        tails = fronts - np.array([*(t.length_m for t in trains), length_m])
+        order = np.argsort(-fronts, kind="stable")
+        ma = self._scheme[direction].authorities_m(fronts[order], tails[order])
+        if float(ma[int(np.flatnonzero(order == len(trains))[0])]) <= front_m + MA_TOLERANCE_M:
+            return False
+        if self._routes is None:
+            return True
+        candidate = RoutedTrain(vehicle_id, direction, train_type,
+                                (scheduled_depart_s, vehicle_id), front_m, front_m - length_m,
+                                0.0)
+        return self._routes.admits(candidate, [_routed(t, t.front_m, t.speed_mps)
+                                               for t in self._trains.values()])
 
     def step(self, time_s: float) -> None:
-        observed = sumo_api.observe()
-        freight: list[tuple[ControlledTrain, float, float, float]] = []
+        observed = self._port.observe()
+        positions = {vid: (t.depart_pos_m + observed[vid][1], observed[vid][0])
+                     for vid, t in self._trains.items()}
+        limits = self._route_limits_m(positions)
+        steps: list[TrainStep] = []
         for direction in self._tracks:
             trains = [t for t in self._trains.values() if t.direction == direction]
             if trains:
-                freight += self._control_direction(direction, trains, observed, time_s)
-        if freight and self._freight is not None:
-            self._drive_freight(self._freight, freight, time_s)
+                steps += self._direction_steps(direction, trains, positions, limits, time_s)
+        commands = self._supervision.command(steps, time_s)
+        for s, command in zip(steps, commands, strict=True):
+            self._apply(s, command, time_s)
+        if self._routes is not None:
+            self._routes.check_deadlock(self._held_standing(steps, commands))
 
-    def _control_direction(
+    def _held_standing(self, steps: Sequence[TrainStep], commands: Sequence[Command]
+                       ) -> dict[str, tuple[frozenset[str], str]]:
+        """The trains standing because their MA holds them: whom they wait for, and where."""
+        held = {}
+        for s, c in zip(steps, commands, strict=True):
+            if c.binding and max(c.speed_mps, s.train.speed_mps) < STANDSTILL_MPS:
+                where = self._sections.at(s.train.direction, s.ma_m) if self._sections else ""
+                held[s.train.vehicle_id] = (s.waits_for, where)
+        return held
+
+    def _route_limits_m(self, positions: Mapping[str, tuple[float, float]]
+                        ) -> Mapping[str, float]:
+        """The interlocking's limit per train (none on a network with nothing to interlock)."""
+        if self._routes is None:
+            return {}
+        return self._routes.limits_m([_routed(t, *positions[t.vehicle_id])
+                                      for t in self._trains.values()])
+
+    def _direction_steps(
         self,
         direction: str,
         trains: list[ControlledTrain],
-        observed: Mapping[str, tuple[float, float]],
+        positions: Mapping[str, tuple[float, float]],
+        limits: Mapping[str, float],
         time_s: float,
-    ) -> list[tuple[ControlledTrain, float, float, float]]:
-        """Check and command one direction's trains; a freight run's come back for the loop."""
-        speeds = np.array([observed[t.vehicle_id][0] for t in trains])
-        fronts = np.array([t.depart_pos_m + observed[t.vehicle_id][1] for t in trains])
+    ) -> list[TrainStep]:
+        """Check one direction's trains (front-most first) and advance their records."""
+        fronts = np.array([positions[t.vehicle_id][0] for t in trains])
         lengths = np.array([t.length_m for t in trains])
         order = np.argsort(-fronts, kind="stable")
-        fronts, speeds = fronts[order], speeds[order]
+        fronts = fronts[order]
         tails = fronts - lengths[order]
         ma = self._scheme[direction].authorities_m(fronts, tails)
-        freight = []
+        steps = []
         for k, idx in enumerate(order):
             train = trains[idx]
-            self._check(train, float(fronts[k]), float(speeds[k]), time_s)
-            if self._freight is not None:
-                freight.append((train, float(fronts[k]), float(tails[k]), float(ma[k])))
-                continue
-            self._drive(
-                train, float(fronts[k]), float(tails[k]), float(speeds[k]), float(ma[k]), time_s
-            )
-        return freight
+            observed_mps = positions[train.vehicle_id][1]
+            self._check(train, float(fronts[k]), observed_mps, time_s)
+            limit_m = limits.get(train.vehicle_id, math.inf)
+            ma_m = min(float(ma[k]), limit_m)
+            s = self._advance(train, float(fronts[k]), float(tails[k]), observed_mps, ma_m,
+                              time_s)
+            leader = trains[order[k - 1]].vehicle_id if k > 0 else None
+            steps.append(replace(s, waits_for=self._waits_for(train, limit_m, float(ma[k]),
+                                                              leader)))
+        return steps
 
-    def _drive_freight(self, loop: FreightLoop,
-                       rows: list[tuple[ControlledTrain, float, float, float]],
-                       time_s: float) -> None:
-        """Advance every freight train's operating state, then the PTC freight loop."""
-        rules, inputs = self._rules, []
-        for train, front_m, tail_m, ma_m in rows:
-            speed = loop.speed_mps(train.vehicle_id)
-            train.front_m, train.speed_mps = front_m, speed
-            train.state, events = advance(train.state, front_m, speed, time_s, rules.dt_s,
-                                          self._stops[train.direction], rules.stopping,
-                                          self._dwells[train.direction])
-            train.events.extend(events)
-            limit = line_speed_mps(self._tracks[train.direction], front_m, tail_m,
-                                   self._service_mps2[train.train_type], rules.dt_s)
-            inputs.append(FreightInput(train.vehicle_id, front_m, tail_m, ma_m, limit,
-                                       train.state.phase is Phase.DWELLING))
-            train.ma_m, train.permitted_mps = ma_m, math.inf
-        speeds = loop.step(inputs, time_s)
-        for (train, front_m, tail_m, ma_m), inp, speed in zip(rows, inputs, speeds, strict=True):
-            binding = (ma_m < math.inf and train.state.moving
-                       and loop.handling(train.vehicle_id) in BRAKING)
-            self._record_margin(train, binding, ma_m - front_m, train.speed_mps, time_s)
-            if self.trajectories is not None:
-                self.trajectories.append((train.vehicle_id, train.direction, time_s, front_m,
-                                          tail_m, train.speed_mps, inp.limit_mps, ma_m))
-            sumo_api.set_speed(train.vehicle_id, speed)
+    def _waits_for(self, train: ControlledTrain, limit_m: float, scheme_ma_m: float,
+                   leader: str | None) -> frozenset[str]:
+        """Who sets the train's MA: the interlocking's blockers, else the train ahead."""
+        if self._routes is not None and limit_m <= scheme_ma_m:
+            grant = self._routes.grants.get(train.vehicle_id)
+            return grant.waits_for if grant is not None else frozenset()
+        return frozenset({leader}) if leader is not None and scheme_ma_m < math.inf else frozenset()
+
+    def _advance(self, train: ControlledTrain, front_m: float, tail_m: float,
+                 observed_mps: float, ma_m: float, time_s: float) -> TrainStep:
+        """Move the train's record on one step; its situation for the supervision."""
+        rules, stops = self._rules, self._stops[train.direction]
+        speed_mps = self._supervision.speed_mps(train, observed_mps)
+        accel_mps2 = (speed_mps - train.speed_mps) / rules.dt_s
+        train.front_m, train.speed_mps = front_m, speed_mps
+        train.state, events = advance(train.state, front_m, speed_mps, time_s, rules.dt_s,
+                                      stops, rules.stopping, self._dwells[train.direction])
+        train.events.extend(events)
+        line_mps = line_speed_mps(self._tracks[train.direction], front_m, tail_m,
+                                  self._types.service_mps2[train.train_type], rules.dt_s)
+        stop_m = stop_target_m(train.state, stops, rules.stopping)
+        ceiling_mps = line_mps
+        if stop_m is not None:
+            station = self._stations[train.train_type]
+            ceiling_mps = min(line_mps, station.permitted_speed_mps(stop_m - front_m))
+        return TrainStep(train, tail_m, accel_mps2, ma_m, ceiling_mps, line_mps, stop_m)
+
+    def held_at_starter(self, direction: str) -> None:
+        """A due train waited this step for its starter signal."""
+        self._held(direction, self._tracks[direction].stations[0].stop_pos_m)
+
+    def _held(self, direction: str, pos_m: float) -> None:
+        if self._sections is not None:
+            section = self._sections.at(direction, pos_m)
+            self.held_s[section] = self.held_s.get(section, 0.0) + self._rules.dt_s
+
+    def _apply(self, s: TrainStep, command: Command, time_s: float) -> None:
+        train = s.train
+        train.ma_m, train.permitted_mps = s.ma_m, command.permitted_mps
+        record_margin(train, command.binding, command.margin_m, train.speed_mps, time_s)
+        if command.binding:
+            self._held(train.direction, s.ma_m)
+        if self.trajectories is not None:
+            self.trajectories.append((train.vehicle_id, train.direction, time_s, train.front_m,
+                                      s.tail_m, train.speed_mps, command.shown_mps, s.ma_m))
+        self._port.set_speed(train.vehicle_id, command.speed_mps)
 
     def _check(
         self, train: ControlledTrain, front_m: float, speed_mps: float, time_s: float
@@ -272,123 +270,19 @@ class Controller:
         """Over its curve, but braking as hard as the rail (or the brakes) allow.
 
         Two curves may ask for more than the train has: the last step of a stop (about
-        0.5 m/s², more than wet rail or a freight train gives), and, with an adhesion field, a
-        lower adhesion estimate stepping the curve down.  Then the train does all it can, and
-        being past its MA is what stays fatal.  Any other speed above the curve -- an on-board
-        model braking harder than the train can -- is a violation.
+        0.5 m/s², more than wet rail or a freight train gives), and, where the rail limits the
+        brakes, a lower adhesion estimate stepping the curve down.  Then the train does all
+        it can, and being past its MA is what stays fatal.  Any other speed above the curve
+        -- an on-board model braking harder than the train can -- is a violation.
         """
-        if self._adhesion is None and train.permitted_mps > 0.0:
+        if not self._supervision.rail_limited and train.permitted_mps > 0.0:
             return False
-        cap = min(train.decel_cap_mps2, self._brakes_mps2[train.train_type])
+        cap = min(train.decel_cap_mps2, self._types.brakes_mps2[train.train_type])
         achieved_mps2 = (train.speed_mps - speed_mps) / self._rules.dt_s
         return achieved_mps2 >= cap - 1e-3
 
-    def _drive(
-        self,
-        train: ControlledTrain,
-        front_m: float,
-        tail_m: float,
-        speed_mps: float,
-        ma_m: float,
-        time_s: float,
-    ) -> None:
-        rules, stops = self._rules, self._stops[train.direction]
-        if self._adhesion is not None:
-            accel_mps2 = (speed_mps - train.speed_mps) / rules.dt_s
-            train.decel_cap_mps2 = self._adhesion.sense(
-                train.vehicle_id, train.direction, front_m, tail_m, accel_mps2, time_s,
-                self._brakes_mps2[train.train_type],
-            )
-        train.front_m, train.speed_mps = front_m, speed_mps
-        train.state, events = advance(
-            train.state,
-            front_m,
-            speed_mps,
-            time_s,
-            rules.dt_s,
-            stops,
-            rules.stopping,
-            self._dwells[train.direction],
-        )
-        train.events.extend(events)
-        permitted, ma_binding = self._permitted_mps(train, front_m, tail_m, ma_m, time_s)
-        train.ma_m, train.permitted_mps = ma_m, permitted
-        self._track_approach(train, ma_binding, front_m, tail_m, speed_mps, ma_m, time_s)
-        if self.trajectories is not None:
-            self.trajectories.append((train.vehicle_id, train.direction, time_s, front_m, tail_m,
-                                      speed_mps, permitted, ma_m))
-        sumo_api.set_speed(train.vehicle_id, permitted)
 
-    def _permitted_mps(
-        self, train: ControlledTrain, front_m: float, tail_m: float, ma_m: float, time_s: float
-    ) -> tuple[float, bool]:
-        """The permitted speed, and whether the MA is what limits it."""
-        if train.state.phase is Phase.DWELLING:
-            return 0.0, False
-        rules = self._rules
-        track = self._tracks[train.direction]
-        service_mps2 = self._service_mps2[train.train_type]
-        speed = line_speed_mps(track, front_m, tail_m, service_mps2, rules.dt_s)
-        stop_m = stop_target_m(train.state, self._stops[train.direction], rules.stopping)
-        if stop_m is not None:
-            station = self._stations[train.train_type]
-            speed = min(speed, station.permitted_speed_mps(stop_m - front_m))
-        if self._etcs is not None and self._etcs.supervises(train.train_type):
-            return self._etcs.command(Situation(train.vehicle_id, train.direction,
-                                                train.train_type, front_m, tail_m,
-                                                train.speed_mps, ma_m, stop_m, speed),
-                                      time_s)
-        if ma_m == math.inf:
-            return speed, False
-        ma_speed = self._authority_for(train, tail_m, ma_m).permitted_speed_mps(ma_m - front_m)
-        return min(speed, ma_speed), ma_speed < speed
-
-    def _authority_for(self, train: ControlledTrain, tail_m: float, ma_m: float) -> AuthorityModel:
-        """The on-board model; the adhesion scheme's depends on the mapped adhesion ahead."""
-        if self._adhesion_tables is None or self._adhesion is None:
-            return self._authorities[train.train_type]
-        mu = self._adhesion.sbd_mu(train.vehicle_id, train.direction, tail_m, ma_m)
-        return self._adhesion_models[self._adhesion_tables.index_for_mu(mu)]
-
-    def _track_approach(
-        self,
-        train: ControlledTrain,
-        binding: bool,
-        front_m: float,
-        tail_m: float,
-        speed_mps: float,
-        ma_m: float,
-        time_s: float,
-    ) -> None:
-        """Open, extend or close the train's current MA approach and its safety margin."""
-        if not binding:
-            _close_approach(train)
-            return
-        if self._adhesion is None:
-            decel = self._brakes_mps2[train.train_type]
-        else:
-            decel = self._adhesion.true_decel_mps2(train.direction, tail_m, ma_m, time_s,
-                                                   self._brakes_mps2[train.train_type])
-        margin_m = ma_m - front_m - speed_mps * speed_mps / (2.0 * decel)
-        self._record_margin(train, True, margin_m, speed_mps, time_s)
-
-    @staticmethod
-    def _record_margin(train: ControlledTrain, binding: bool, margin_m: float,
-                       speed_mps: float, time_s: float) -> None:
-        if not binding:
-            _close_approach(train)
-            return
-        if train.approach is None:
-            train.approach = [time_s, time_s, margin_m, speed_mps]
-        train.approach[1] = time_s
-        if margin_m < train.approach[2]:
-            train.approach[2:] = [margin_m, speed_mps]
-
-
-def _close_approach(train: ControlledTrain) -> None:
-    if train.approach is not None:
-        start_s, end_s, margin_m, speed_mps = train.approach
-        train.approaches.append(
-            Approach(train.vehicle_id, train.direction, start_s, end_s, margin_m, speed_mps)
-        )
-        train.approach = None
+def _routed(train: ControlledTrain, front_m: float, speed_mps: float) -> RoutedTrain:
+    return RoutedTrain(train.vehicle_id, train.direction, train.train_type,
+                       (train.scheduled_depart_s, train.vehicle_id), front_m,
+                       front_m - train.length_m, speed_mps)

@@ -10,7 +10,9 @@ train's route is walked ahead of its front, piece by piece (capacity.model.track
    plain junctions, no switch) is entered only under a *direction lock*: the whole run, locked
    for the edges the first train uses.  Trains the same way join the lock; a train the other
    way waits at the start of the run until the last holder's tail has left it.  First come,
-   first served, in the order the trains are given (the timetable order).
+   first served, in the order the trains are given (the timetable order): once a train waits
+   for a locked run, a train after it in that order no longer joins the lock (no stream of
+   trains one way starves the other).
 3. **Conflicting movements.**  A movement through a junction that conflicts with one another
    train holds (a switch set the other way, a merge, a flat crossing) stops the walk at the
    junction until that train's tail has cleared it.
@@ -19,9 +21,11 @@ signalling scheme gives that limit (fixed block: signals; moving block: the tail
 
 A train *holds* the track from its tail to its front plus ``horizon_m`` ahead (its braking
 distance: what it must be sure of), up to its limit; everything behind its tail is released
-at once (sectional release).  A train *waits for* the trains that stop its walk; a cycle of
-waits among trains that all stand still is a deadlock (:class:`Deadlock`, naming the trains
-and the sections), never a hang.
+at once (sectional release).  A front counts as on a piece once it is more than
+``ON_PIECE_M`` past the piece's start: a train standing at its limit (within the
+controller's tolerance) does not take the piece beyond it.  A train *waits for* the trains
+that stop its walk; a cycle of waits among trains that all stand still is a deadlock
+(:class:`Deadlock`, naming the trains and the sections), never a hang.
 """
 
 from __future__ import annotations
@@ -31,7 +35,9 @@ import math
 from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass, field, replace
 
-from capacity.model.track_graph import JunctionKind, Movement, RoutePiece, TrackGraph
+from capacity.model.track_graph import Movement, RoutePiece, TrackGraph, single_track_runs
+
+ON_PIECE_M = 1e-3
 
 
 class Deadlock(RuntimeError):
@@ -87,33 +93,6 @@ class Grant:
     at_section: str = ""
 
 
-def single_track_runs(graph: TrackGraph) -> tuple[frozenset[str], ...]:
-    """The runs of bidirectional sections joined by plain junctions (between passing places)."""
-    bidi = {s.id for s in graph.sections if s.bidirectional}
-    neighbours: dict[str, set[str]] = {s: set() for s in bidi}
-    for j in graph.junctions:
-        if j.kind is not JunctionKind.PLAIN:
-            continue
-        for m in j.movements:
-            a, b = graph.section_of(m.from_edge).id, graph.section_of(m.to_edge).id
-            if a in bidi and b in bidi and a != b:
-                neighbours[a].add(b)
-                neighbours[b].add(a)
-    runs, seen = [], set()
-    for start in sorted(bidi):
-        if start in seen:
-            continue
-        run, todo = set(), [start]
-        while todo:
-            s = todo.pop()
-            if s not in run:
-                run.add(s)
-                todo.extend(neighbours[s] - run)
-        seen |= run
-        runs.append(frozenset(run))
-    return tuple(runs)
-
-
 @dataclass(frozen=True, slots=True)
 class Interlocking:
     """The rules above on one graph; :meth:`step` is the transition."""
@@ -133,16 +112,29 @@ class Interlocking:
         holds = {t.train: self._kept(t, state.holds.get(t.train, Hold())) for t in trains}
         locks = self._released(state.locks, holds)
         grants: dict[str, Grant] = {}
+        waiting: dict[int, set[str]] = {}  # run -> trains refused by its lock, in order
         for t in trains:
-            grants[t.train], holds[t.train] = self._walk(t, holds, locks)
+            grants[t.train], holds[t.train] = self._walk(t, holds, locks, waiting)
         _check_deadlock(trains, grants)
         return InterlockingState(holds, locks), grants
+
+    def refuses(self, state: InterlockingState, train: str, pieces: Iterable[RoutePiece]
+                ) -> bool:
+        """Whether a train may not be put on ``pieces`` (where it would stand): one lies on
+        a section another train holds, or in a single-track run locked the other way."""
+        held = {self.graph.section_of(e).id
+                for k, h in state.holds.items() if k != train for e in h.edges}
+        for p in pieces:
+            lock = state.locks.get(self._run_of.get(p.section, -1))
+            if p.section in held or (lock is not None and p.edge not in lock.edges):
+                return True
+        return False
 
     def _kept(self, t: TrainOnRoute, before: Hold) -> Hold:
         """The track under the train, and what it held ahead that is still ahead of its tail:
         sectional release behind the tail (a movement once the tail has cleared its junction)."""
         live = [p for p in t.pieces if p.end_m > t.tail_m]
-        under = [p for p in live if p.start_m <= t.front_m]
+        under = [p for p in live if p.start_m < t.front_m - ON_PIECE_M]
         edges = {p.edge for p in under} | ({p.edge for p in live} & before.edges)
         moves = {self.graph.movement(a.edge, b.edge)
                  for a, b in itertools.pairwise(t.pieces) if b.start_m > t.tail_m}
@@ -164,10 +156,10 @@ class Interlocking:
                 out[run] = replace(lock, holders=inside)
         return out
 
-    def _walk(self, t: TrainOnRoute, holds: Mapping[str, Hold], locks: dict[int, Lock]
-              ) -> tuple[Grant, Hold]:
+    def _walk(self, t: TrainOnRoute, holds: Mapping[str, Hold], locks: dict[int, Lock],
+              waiting: dict[int, set[str]]) -> tuple[Grant, Hold]:
         """The train's limit, and its hold up to there or to its horizon; locks it takes are
-        added to ``locks``."""
+        added to ``locks``, a run whose lock refuses it to ``waiting``."""
         own = holds[t.train]
         edges, movements = set(own.edges), set(own.movements)
         others = {k: h for k, h in holds.items() if k != t.train}
@@ -178,8 +170,9 @@ class Interlocking:
             if piece.start_m > t.front_m + t.horizon_m:
                 break
             if piece.edge not in own.edges:
-                stop = self._blocked(t.train, piece, previous, others, locks)
+                stop = self._blocked(t.train, piece, previous, others, locks, waiting)
                 if stop is not None:
+                    self._wait(t.train, piece, locks, waiting)
                     hold = Hold(frozenset(edges), frozenset(movements))
                     return Grant(piece.start_m, stop, piece.section), hold
             self._take_lock(t.train, t.pieces, piece, locks)
@@ -190,18 +183,30 @@ class Interlocking:
         return Grant(math.inf), Hold(frozenset(edges), frozenset(movements))
 
     def _blocked(self, train: str, piece: RoutePiece, previous: RoutePiece | None,
-                 others: Mapping[str, Hold], locks: Mapping[int, Lock]) -> frozenset[str] | None:
+                 others: Mapping[str, Hold], locks: Mapping[int, Lock],
+                 waiting: Mapping[int, set[str]]) -> frozenset[str] | None:
         """The trains that forbid entering ``piece`` (None: free)."""
         section = self.graph.section_of(piece.edge)
         blocking = {k for k, h in others.items()
                     if any(e in h.edges for e in section.edges if e != piece.edge)}
         run = self._run_of.get(section.id)
-        if run is not None and run in locks and piece.edge not in locks[run].edges:
-            blocking |= locks[run].holders - {train}
+        if run is not None and run in locks:
+            lock = locks[run]
+            if piece.edge not in lock.edges:
+                blocking |= lock.holders - {train}
+            elif train not in lock.holders:
+                blocking |= waiting.get(run, set())
         if previous is not None:
             foes = set(self.graph.conflicting(self.graph.movement(previous.edge, piece.edge)))
             blocking |= {k for k, h in others.items() if h.movements & foes}
         return frozenset(blocking) or None
+
+    def _wait(self, train: str, piece: RoutePiece, locks: Mapping[int, Lock],
+              waiting: dict[int, set[str]]) -> None:
+        """Queue a train that a run's lock refuses (a lock it could join is no refusal)."""
+        run = self._run_of.get(piece.section)
+        if run is not None and run in locks and piece.edge not in locks[run].edges:
+            waiting.setdefault(run, set()).add(train)
 
     def _take_lock(self, train: str, route: Sequence[RoutePiece], piece: RoutePiece,
                    locks: dict[int, Lock]) -> None:
@@ -221,12 +226,12 @@ def _check_deadlock(trains: Sequence[TrainOnRoute], grants: Mapping[str, Grant])
     """A cycle of waits among standing trains is a deadlock."""
     standing = {t.train for t in trains if t.standing}
     waits = {k: sorted(g.waits_for & standing) for k, g in grants.items() if k in standing}
-    cycle = _cycle(waits)
+    cycle = wait_cycle(waits)
     if cycle:
         raise Deadlock(cycle, sorted({grants[k].at_section for k in cycle}))
 
 
-def _cycle(graph: Mapping[str, Sequence[str]]) -> list[str]:
+def wait_cycle(graph: Mapping[str, Sequence[str]]) -> list[str]:
     """One cycle of a wait-for graph (its trains in order), or []."""
     state: dict[str, int] = {}
 

@@ -30,10 +30,14 @@ class PlannedTrip:
     dwell_s: float
 
 
-def vtype_xml(stock: RollingStock, max_speed_mps: float, type_id: str = TRAIN_TYPE_ID) -> str:
+def vtype_xml(
+    stock: RollingStock, max_speed_mps: float, type_id: str = TRAIN_TYPE_ID, vclass: str = "rail"
+) -> str:
+    """The vType of one train type; ``vclass`` must be one every route lane allows (SUMO will
+    not insert a train on a lane that does not: networks.build.BuiltNetwork.vclass)."""
     attrs = {
         "id": type_id,
-        "vClass": "rail",
+        "vClass": vclass,
         "length": f"{stock.length_m:.3f}",
         "accel": f"{stock.max_accel_mps2:.4f}",
         "decel": f"{stock.emergency_decel_mps2:.4f}",
@@ -71,11 +75,13 @@ def write_route_file(
     max_speed_mps: float,
     routes: Mapping[str, Sequence[str]],
     trips: Iterable[PlannedTrip] = (),
+    vclass: str = "rail",
 ) -> Path:
-    """Write the vTypes (one per train type, ids from ``type_id_of``), routes (id = direction)
-    and trips sorted by departure (notes: unsorted route files drop flows)."""
+    """Write the vTypes (one per train type, ids from ``type_id_of``, of SUMO vehicle class
+    ``vclass``), routes (id = direction) and trips sorted by departure (notes: unsorted route
+    files drop flows)."""
     stocks = [stock] if isinstance(stock, RollingStock) else list(stock)
-    body = [vtype_xml(s, max_speed_mps, type_id_of(k)) for k, s in enumerate(stocks)]
+    body = [vtype_xml(s, max_speed_mps, type_id_of(k), vclass) for k, s in enumerate(stocks)]
     body += [
         f"    <route id={quoteattr(rid)} edges={quoteattr(' '.join(edges))}/>\n"
         for rid, edges in routes.items()

@@ -14,13 +14,11 @@ from contextlib import contextmanager
 from dataclasses import dataclass
 from pathlib import Path
 
-import numpy as np
-
-from capacity.braking.onboard import AuthorityModel, SbdSupervisionModel, ServiceBrakingModel
-from capacity.core.errors import SafetyViolation
+from capacity.core.errors import OperationalFailure, SafetyViolation
 from capacity.model.schemes import INTERVENTIONS, Separation
 from capacity.model.stock import RollingStock
 from capacity.model.track import TrackDatabase
+from capacity.model.track_graph import TrackGraph
 from capacity.run.records import RunRecords
 from capacity.run.spec import (
     MAX_SPEED_FACTOR,
@@ -29,11 +27,12 @@ from capacity.run.spec import (
     built_network,
 )
 from networks.build import BuiltNetwork
+from networks.track_graph import track_graph
 from networks.trackdb import track_database
 from traci_control import sumo_api
-from traci_control.adhesion_loop import AdhesionLoop
-from traci_control.controller import Controller, ControlRules
-from traci_control.freight import FreightLoop
+from traci_control.controller import Controller, ControlRules, TrainTypes
+from traci_control.onboard_systems import OnboardSystems, onboard_systems, route_authority
+from traci_control.route_authority import RouteAuthority, RouteSections
 from traci_control.routes import type_id_of, write_route_file
 from traci_control.schemes import FixedBlock, MovingBlock, SignallingScheme
 from traci_control.train_records import passages_of, run_time_of
@@ -52,8 +51,10 @@ class Departure:
 
 
 def timetable(spec: RunSpec) -> list[Departure]:
-    """The departures: the given timetable, or every ``headway_s`` in each direction."""
+    """The departures: the given timetable, or every ``headway_s`` in each direction, every
+    direction after the first shifted by ``offset_s`` (capacity.run.spec.Timetable)."""
     t, n_types = spec.timetable, len(spec.mix)
+    shift_s = {d: (0.0 if i == 0 else t.offset_s) for i, d in enumerate(t.directions)}
     if t.departures:
         count: dict[str, int] = {}
         given = []
@@ -63,7 +64,7 @@ def timetable(spec: RunSpec) -> list[Departure]:
         return sorted(given, key=lambda dep: (dep.time_s, dep.vehicle_id))
     return sorted(
         (
-            Departure(f"{d}_{k:03d}", d, k * t.headway_s, k % n_types)
+            Departure(f"{d}_{k:03d}", d, k * t.headway_s + shift_s[d], k % n_types)
             for k in range(t.trains_per_direction)
             for d in t.directions
         ),
@@ -78,25 +79,6 @@ def make_scheme(plan: SchemePlan, track: TrackDatabase) -> SignallingScheme:
     if not track.signal_positions_m:
         raise ValueError(f"{plan.label}: the network of direction {track.direction} has no signals")
     return FixedBlock((*track.signal_positions_m, track.length_m), plan.aspects)
-
-
-def make_authority(spec: RunSpec) -> AuthorityModel:
-    """The on-board model of the study's train (the first of ``make_authorities``)."""
-    return make_authorities(spec)[0]
-
-
-def make_authorities(spec: RunSpec) -> list[AuthorityModel]:
-    """Each train type's on-board model; the adhesion scheme's lowest-adhesion table stands in
-    until it looks up the adhesion ahead."""
-    plan, dt = spec.scheme, spec.step_length_s
-    if plan.sbd_table is not None:
-        return [SbdSupervisionModel(plan.sbd_table, dt)] * len(spec.mix)
-    if plan.adhesion_tables is not None:
-        return [SbdSupervisionModel(plan.adhesion_tables.tables[0], dt)] * len(spec.mix)
-    if plan.kind.separation is Separation.WORST_CASE_SBD:
-        top_mps = spec.mas_mps * MAX_SPEED_FACTOR
-        return [SbdSupervisionModel.from_parameters(p, top_mps, dt) for p in spec.mix_sbds]
-    return [ServiceBrakingModel(s.service_decel_mps2, dt) for s in spec.mix]
 
 
 @contextmanager
@@ -114,6 +96,7 @@ def sumo_session(
             _sumo_stocks(spec),
             spec.mas_mps * MAX_SPEED_FACTOR,
             {d: net.routes[d] for d in directions},
+            vclass=net.vclass,
         )
         sumo_api.start(
             sumo_api.sumo_command(
@@ -141,21 +124,25 @@ def _sumo_stocks(spec: RunSpec) -> tuple[RollingStock, ...]:
 
 
 def run(spec: RunSpec, network: BuiltNetwork | None = None) -> RunRecords:
-    """Simulate one timetable under one scheme; raise SafetyViolation on any violation."""
-    with sumo_session(spec, network) as tracks:
+    """Simulate one timetable under one scheme; raise SafetyViolation on any violation.  A
+    timetable that cannot be run to its end (a deadlock, trains stalled) stops there: its
+    records say why (``RunRecords.failure``) and hold the trains that finished."""
+    net = network or built_network(spec)
+    with sumo_session(spec, net) as tracks:
         wall0 = time.perf_counter()
-        sim = Simulation(spec, tracks)
+        sim = Simulation(spec, tracks, graph=track_graph(net.net_file, net.additional_file))
         deadline_s = sim.last_departure_s + SLOWEST_RUN_FACTOR * _free_run_s(spec, tracks)
+        failure = ""
         try:
             while not sim.done:
                 if sim.step() > deadline_s:
-                    raise SafetyViolation(
-                        "trains still running long after the last departure "
-                        "(deadlock or stalled train)"
-                    )
+                    raise OperationalFailure("trains still running long after the last "
+                                             "departure (deadlock or stalled train)")
         except SafetyViolation as exc:
             raise SafetyViolation(f"run {spec.run_id}: {exc}") from None
-        return _records(spec, sim.controller, tracks, sim.steps, time.perf_counter() - wall0)
+        except OperationalFailure as exc:
+            failure = f"t={sumo_api.time_s():.1f} s: {exc}"
+        return _records(spec, sim, tracks, time.perf_counter() - wall0, failure)
 
 
 class Simulation:
@@ -166,12 +153,19 @@ class Simulation:
         spec: RunSpec,
         tracks: Mapping[str, TrackDatabase],
         schemes: Mapping[str, SignallingScheme] | None = None,
+        graph: TrackGraph | None = None,
     ) -> None:
+        """``graph``: the network's track graph, for the interlocking (None: no interlocking,
+        the trains of each direction see only each other, as on separate tracks)."""
         self._tracks = tracks
         self._pending = timetable(spec)
         self._waiting: dict[str, Departure] = {}
         self.last_departure_s = self._pending[-1].time_s
-        self.controller = _controller(spec, tracks, schemes)
+        self._lengths_m = [s.length_m for s in spec.mix]
+        routes = None if graph is None else route_authority(spec, tracks, graph)
+        sections = None if graph is None else RouteSections.of(graph, tracks)
+        self.systems = onboard_systems(spec, tracks)
+        self.controller = _controller(spec, tracks, self.systems, schemes, routes, sections)
         self.steps = 0
 
     @property
@@ -180,16 +174,7 @@ class Simulation:
 
     def step(self) -> float:
         """One simulation step; returns the new time in s."""
-        now_s = sumo_api.time_s()
-        while self._pending and self._pending[0].time_s <= now_s + 1e-9:
-            dep = self._pending.pop(0)
-            sumo_api.add_train(
-                dep.vehicle_id,
-                dep.direction,
-                type_id_of(dep.train_type),
-                self._tracks[dep.direction].stations[0].stop_pos_m,
-            )
-            self._waiting[dep.vehicle_id] = dep
+        self._insert_due(sumo_api.time_s())
         time_s = sumo_api.step()
         self.steps += 1
         for vid in sumo_api.departed_ids():
@@ -205,36 +190,47 @@ class Simulation:
         return time_s
 
 
+    def _insert_due(self, now_s: float) -> None:
+        """Put every due train on the track whose starter signal clears: the first due one
+        of each direction, once its predecessor is in and its MA lies ahead of it (a train
+        held at the starter keeps its scheduled departure: the wait is delay)."""
+        blocked: set[str] = {d.direction for d in self._waiting.values()}
+        for dep in [d for d in self._pending if d.time_s <= now_s + 1e-9]:
+            if dep.direction in blocked:
+                continue
+            blocked.add(dep.direction)
+            if not self.controller.admits(dep.vehicle_id, dep.direction, dep.time_s,
+                                          self._lengths_m[dep.train_type], dep.train_type):
+                self.controller.held_at_starter(dep.direction)
+                continue
+            self._pending.remove(dep)
+            sumo_api.add_train(dep.vehicle_id, dep.direction, type_id_of(dep.train_type),
+                               self._tracks[dep.direction].stations[0].stop_pos_m)
+            self._waiting[dep.vehicle_id] = dep
+
+
 def _controller(
     spec: RunSpec,
     tracks: Mapping[str, TrackDatabase],
+    systems: OnboardSystems,
     schemes: Mapping[str, SignallingScheme] | None = None,
+    routes: RouteAuthority | None = None,
+    sections: RouteSections | None = None,
 ) -> Controller:
     rules = ControlRules(
-        service_decel_mps2=spec.stock.service_decel_mps2,
         dt_s=spec.step_length_s,
         dwell_s=spec.timetable.dwell_s,
         stopping=spec.timetable.stop_at_stations,
         speed_tolerance_mps=spec.speed_tolerance_mps,
-        max_decel_mps2=spec.stock.emergency_decel_mps2,
     )
+    types = TrainTypes(tuple(s.service_decel_mps2 for s in spec.mix),
+                       tuple(s.emergency_decel_mps2 for s in spec.mix))
     if schemes is None:
         schemes = {d: make_scheme(spec.scheme, t) for d, t in tracks.items()}
-    adhesion = None
-    if spec.adhesion is not None:
-        rng = np.random.default_rng(spec.seed)
-        adhesion = AdhesionLoop(spec.adhesion, tracks, spec.stock.emergency_decel_mps2,
-                                spec.scheme.map_rules, rng)
-    freight = None
-    if spec.ptc is not None:
-        freight = FreightLoop(tracks, spec.mix, spec.ptc, np.random.default_rng(spec.seed),
-                              spec.step_length_s)
-    controller = Controller(tracks, schemes, make_authorities(spec), rules, adhesion,
-                            spec.scheme.adhesion_tables, spec.mix, freight)
+    controller = Controller(tracks, schemes, systems.supervision, rules, types, routes,
+                            sections=sections)
     if spec.record_trajectories:
         controller.trajectories = []
-        if controller.etcs is not None:
-            controller.etcs.rows = []
     return controller
 
 
@@ -252,13 +248,9 @@ def _free_run_s(spec: RunSpec, tracks: Mapping[str, TrackDatabase]) -> float:
     return length_m / spec.mas_mps + n_stops * (spec.timetable.dwell_s + 60.0)
 
 
-def _records(
-    spec: RunSpec,
-    controller: Controller,
-    tracks: dict[str, TrackDatabase],
-    steps: int,
-    wall_s: float,
-) -> RunRecords:
+def _records(spec: RunSpec, sim: Simulation, tracks: dict[str, TrackDatabase],
+             wall_s: float, failure: str = "") -> RunRecords:
+    controller, systems = sim.controller, sim.systems
     trains = sorted(controller.finished, key=lambda t: t.vehicle_id)
     passages = [p for t in trains for p in passages_of(t, tracks[t.direction])]
     run_times = [
@@ -266,33 +258,35 @@ def _records(
         if (r := run_time_of(t, len(tracks[t.direction].stations), spec.mix[t.train_type].name))
         is not None
     ]
-    freight, etcs = controller.freight, controller.etcs
+    freight, etcs = systems.freight, systems.etcs
     return RunRecords(
         run_id=spec.run_id,
         scheme=spec.scheme.label,
         headway_s=spec.timetable.headway_s,
         passages=tuple(passages),
         run_times=tuple(run_times),
-        steps=steps,
+        steps=sim.steps,
         wall_s=wall_s,
         seed=spec.seed,
         approaches=tuple(a for t in trains for a in t.approaches),
         brake_limited_steps=controller.brake_limited_steps,
-        observations=controller.adhesion_observations,
-        interventions=_interventions(controller),
+        observations=systems.adhesion.observations if systems.adhesion else 0,
+        interventions=_interventions(systems),
         ptc_predictions=freight.predictions if freight else 0,
         supervision=tuple(etcs.rows or ()) if etcs else (),
         trajectories=tuple(controller.trajectories or ()),
         tracks=dict(tracks),
+        held_s=dict(sorted(controller.held_s.items())),
+        failure=failure,
     )
 
 
-def _interventions(controller: Controller) -> dict[str, int]:
+def _interventions(systems: OnboardSystems) -> dict[str, int]:
     """The run's on-board interventions by counter (capacity.model.schemes.INTERVENTIONS)."""
     counts: dict[str, int] = {}
-    if (freight := controller.freight) is not None:
+    if (freight := systems.freight) is not None:
         counts |= _by_key(Separation.PTC, freight.enforcements, freight.emergencies)
-    if (etcs := controller.etcs) is not None:
+    if (etcs := systems.etcs) is not None:
         counts |= _by_key(Separation.ETCS, etcs.sbi_interventions, etcs.ebi_interventions)
     return counts
 

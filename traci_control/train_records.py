@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from capacity.model.track import TrackDatabase
 from capacity.run.records import Passage, RunTime
-from traci_control.controller import ControlledTrain
+from traci_control.live_train import ControlledTrain
 from traci_control.trains import EventKind
 
 

@@ -9,6 +9,9 @@ needed, and bisects the failing/passing bracket down to ``resolution_s``.
 With N trains per direction and a shortfall of dh below the true knee, the last train is late by
 about (N-1)*dh; the sweep therefore reports a headway up to ``tolerance * run_time / (N - 1)``
 below the sustainable one (docs/models/signalling.md, "Measurement").
+
+Where passing is not monotone (directions sharing track) the scan of capacity.analysis.scan
+stands in for :class:`HeadwaySearch`; the engine drives either through :class:`Search`.
 """
 
 from __future__ import annotations
@@ -16,10 +19,19 @@ from __future__ import annotations
 import math
 from collections.abc import Mapping
 from dataclasses import dataclass, field
+from typing import NamedTuple, Protocol
 
 import pandas as pd
 
 MAX_WIDENINGS = 4
+
+
+class Trial(NamedTuple):
+    """One run a search asks for: the headway, and the offset of the directions after the
+    first (capacity.run.spec.Timetable.offset_s; 0 for the bisection)."""
+
+    headway_s: float
+    offset_s: float = 0.0
 
 
 @dataclass(frozen=True, slots=True)
@@ -28,10 +40,30 @@ class Probe:
     max_run_time_s: float
     max_excess: float
     passed: bool
+    offset_s: float = 0.0
+
+    @property
+    def trial(self) -> Trial:
+        return Trial(self.headway_s, self.offset_s)
+
+
+class Search(Protocol):
+    """What the sweep engine (capacity.run.engine) asks of a headway search."""
+
+    @property
+    def probe_list(self) -> tuple[Probe, ...]: ...
+    def trials(self) -> tuple[Trial, ...]: ...
+    def record(self, probe: Probe) -> None: ...
+    @property
+    def status(self) -> str: ...
+    @property
+    def min_headway_s(self) -> float: ...
+    @property
+    def best_offset_s(self) -> float: ...
 
 
 def judge(headway_s: float, run_times: pd.DataFrame, unimpeded_s: Mapping[str, float],
-          tolerance: float) -> Probe:
+          tolerance: float, offset_s: float = 0.0) -> Probe:
     """Compare every train's run time with the unimpeded run time of its direction."""
     reference = run_times["direction"].map(unimpeded_s)
     if reference.isna().any():
@@ -39,7 +71,7 @@ def judge(headway_s: float, run_times: pd.DataFrame, unimpeded_s: Mapping[str, f
     excess = (run_times["run_time_s"] - reference) / reference  # exact at the boundary
     worst = float(excess.max())
     return Probe(headway_s, float(run_times["run_time_s"].max()), worst,
-                 bool(worst <= tolerance))
+                 bool(worst <= tolerance), offset_s)
 
 
 @dataclass(slots=True)
@@ -65,8 +97,22 @@ class HeadwaySearch:
             return ()
         return (self._midpoint(fail_s, pass_s),)
 
+    def trials(self) -> tuple[Trial, ...]:
+        """``pending()`` as the engine asks for runs: every one at offset 0."""
+        return tuple(Trial(h) for h in self.pending())
+
     def record(self, probe: Probe) -> None:
         self.probes[probe.headway_s] = probe
+
+    @property
+    def probe_list(self) -> tuple[Probe, ...]:
+        """Every probe, by headway."""
+        return tuple(sorted(self.probes.values(), key=lambda p: p.headway_s))
+
+    @property
+    def best_offset_s(self) -> float:
+        """The bisection runs every direction on the same clock: offset 0."""
+        return 0.0
 
     def bracket(self) -> tuple[float | None, float | None]:
         """Largest failing headway below the smallest passing one (None where absent)."""

@@ -65,6 +65,11 @@ def _network(path: Path, study: Study, plan: SchemePlan, index: int) -> BuiltNet
     if study.network.folder is not None and _own_blocks(study.schemes[index]):
         raise StudyError(str(path), f"schemes[{index}]", "a user network's blocks are its own "
                          "rail signals: remove block_length_m / signal_positions_m")
+    if study.network.folder is None:
+        try:  # the line itself ([network]: sections, stations, single track) before its signals
+            corridor_of(study)
+        except ValueError as exc:
+            raise StudyError(str(path), "network", str(exc)) from None
     try:
         net = network_for(study, plan)
     except ValueError as exc:
@@ -133,7 +138,8 @@ def run(path: Path, study: Study, out_dir: Path, executor: Executor, force: bool
     _write_json(out_dir / "metadata.json", _metadata(path, study, result, wall_s))
     seeds = tuple(sorted({p.seed for p in result.points}))
     write_html(out_dir / "report.html", path, study, frames["summary"], chart_files,
-               {"sweep": frames["sweep"], "runs": frames["runs"]}, seeds, wall_s)
+               {name: frames[name] for name in ("sweep", "scan", "runs") if name in frames},
+               seeds, wall_s)
     return Outcome(frames["summary"], result.failed, wall_s)
 
 

@@ -1,4 +1,4 @@
-"""The one exception type that reaches the user as a one-line message and exit code 2."""
+"""The project's exceptions: bad input (one line, exit code 2), unsafe runs, failed timetables."""
 
 from __future__ import annotations
 
@@ -16,3 +16,8 @@ class StudyError(Exception):
 
 class SafetyViolation(Exception):
     """A safety invariant failed during a run (collision, MA overrun, overspeed)."""
+
+
+class OperationalFailure(Exception):
+    """A run that cannot go on although nothing unsafe happened (a deadlock, trains stalled):
+    its timetable does not work, so its headway fails; not a fault of the tool."""

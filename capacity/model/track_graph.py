@@ -183,3 +183,30 @@ def shared_section(a: Movement, b: Movement, section_of: Mapping[str, Section]) 
     ends_a = {section_of[a.from_edge].id, section_of[a.to_edge].id}
     ends_b = {section_of[b.from_edge].id, section_of[b.to_edge].id}
     return bool(ends_a & ends_b)
+
+
+def single_track_runs(graph: TrackGraph) -> tuple[frozenset[str], ...]:
+    """The runs of bidirectional sections joined by plain junctions (between passing places)."""
+    bidi = {s.id for s in graph.sections if s.bidirectional}
+    neighbours: dict[str, set[str]] = {s: set() for s in bidi}
+    for j in graph.junctions:
+        if j.kind is not JunctionKind.PLAIN:
+            continue
+        for m in j.movements:
+            a, b = graph.section_of(m.from_edge).id, graph.section_of(m.to_edge).id
+            if a in bidi and b in bidi and a != b:
+                neighbours[a].add(b)
+                neighbours[b].add(a)
+    runs, seen = [], set()
+    for start in sorted(bidi):
+        if start in seen:
+            continue
+        run, todo = set(), [start]
+        while todo:
+            s = todo.pop()
+            if s not in run:
+                run.add(s)
+                todo.extend(neighbours[s] - run)
+        seen |= run
+        runs.append(frozenset(run))
+    return tuple(runs)

@@ -1,6 +1,7 @@
 """A finished study's charts, UIC 406 occupancy and HTML report (``capacity run`` writes them).
 
-The charts use the tables of capacity.run.results; the Marey and speed-distance charts and the
+The charts use the tables of capacity.run.results (a scan search adds its pass/fail map per
+scheme, capacity.output.pass_fail_chart); the Marey and speed-distance charts and the
 occupancy use the *report runs* (one per scheme of the first sweep point, at its minimum
 headway, with trajectories).  The track (signals, stations) comes from the built SUMO network
 through the track database, as the simulation saw it.
@@ -27,12 +28,14 @@ from capacity.analysis.blocking import (
     occupancy,
     trains_in_window,
 )
+from capacity.analysis.scan import RULE as SCAN_RULE
 from capacity.braking.ieee1698 import SbdCurve
 from capacity.model.schemes import Separation
 from capacity.model.track import TrackDatabase
 from capacity.output import charts, track_charts
 from capacity.output.approach_chart import approach_chart
 from capacity.output.html_report import ReportData, chart_from_file, runtime_versions, write_report
+from capacity.output.pass_fail_chart import pass_fail_chart
 from capacity.run.engine import StudyResult
 from capacity.run.plans import open_rail_mu, sbd_of, stock_of
 from capacity.run.spec import MAX_SPEED_FACTOR, SchemePlan
@@ -171,6 +174,13 @@ def with_occupancy(study: Study, result: StudyResult, summary: pd.DataFrame,
     return summary
 
 
+def _finite(column: pd.Series) -> pd.Series:
+    """Where a column holds a finite number; a column of runs that all failed or timed nothing
+    holds only None (object dtype, which np.isfinite refuses)."""
+    return pd.Series(np.isfinite(pd.to_numeric(column, errors="coerce").astype(float)),
+                     index=column.index)
+
+
 def write_charts(study: Study, result: StudyResult, frames: dict[str, pd.DataFrame],
                  folder: Path, by_point: dict[str, list[ReportScheme]]
                  ) -> list[tuple[str, Path, str]]:
@@ -178,11 +188,12 @@ def write_charts(study: Study, result: StudyResult, frames: dict[str, pd.DataFra
     folder.mkdir(parents=True, exist_ok=True)
     point = result.points[0]
     schemes = by_point[point.label]
-    # schemes whose runs all failed have no headway to draw
-    summary = frames["summary"][np.isfinite(frames["summary"]["min_headway_s"])]
-    sweep = frames["sweep"][np.isfinite(frames["sweep"]["max_run_time_s"])]
+    scans = _pass_fail_charts(frames, point.label, folder)
+    # schemes whose runs all failed (or never timed a run) have no headway to draw
+    summary = frames["summary"][_finite(frames["summary"]["min_headway_s"])]
+    sweep = frames["sweep"][_finite(frames["sweep"]["max_run_time_s"])]
     if summary.empty or sweep.empty:
-        return _track_charts(study, schemes, folder)
+        return scans + _track_charts(study, schemes, folder)
     curves = sbd_curves(point.study, [s.plan for s in schemes])
     first_summary = summary[summary["point"] == point.label]
     if first_summary.empty:
@@ -201,8 +212,27 @@ def write_charts(study: Study, result: StudyResult, frames: dict[str, pd.DataFra
         ("SBD against speed", charts.sbd_vs_speed_chart(curves, folder / "sbd_vs_speed.png"),
          "the distance each scheme's on-board model keeps"),
     ]
-    written += _track_charts(study, schemes, folder)
+    written += scans + _track_charts(study, schemes, folder)
     return written
+
+
+def _pass_fail_charts(frames: dict[str, pd.DataFrame], point: str, folder: Path
+                      ) -> list[tuple[str, Path, str]]:
+    """A scan search's pass/fail map of each scheme at the first sweep point (none for the
+    bisection, which has no ``scan`` table)."""
+    if "scan" not in frames:
+        return []
+    scan, summary = frames["scan"], frames["summary"]
+    out = []
+    for _, row in summary[summary["point"] == point].iterrows():
+        rows = scan[(scan["point"] == point) & (scan["scheme"] == row["scheme"])]
+        if rows.empty:
+            continue
+        path = pass_fail_chart(rows, row, str(row["scheme"]),
+                               folder / f"pass_fail_{row['scheme']}.png")
+        out.append((f"Pass/fail by headway and offset: {row['scheme']}", path,
+                    f"{SCAN_RULE}; {row['pass_fail_pattern']}"))
+    return out
 
 
 def _track_charts(study: Study, schemes: list[ReportScheme],

@@ -2,8 +2,10 @@
 
 Every (sweep point, scheme) pair is a *task*: an unimpeded run (one train per direction; one such
 run per train type of a mix, each train being judged against a lone train of its type), the headway
-search of capacity.analysis.headway (its runs decided as results arrive), and, when asked, one
-*report run* at the minimum headway that records trajectories for the charts.  All tasks advance
+search of capacity.analysis.headway, or the scan of headways x offsets of
+capacity.analysis.scan (``[sweep] search``; its runs decided as results arrive), and, when
+asked, one *report run* at the minimum headway (and its best offset) that records trajectories
+for the charts.  All tasks advance
 together; every run goes through the run store (capacity.run.store), so a finished run is never
 simulated twice, and through an executor (capacity.run.executors: local processes or Dask).
 
@@ -19,14 +21,15 @@ import dataclasses
 import math
 import time
 import traceback
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from concurrent.futures import FIRST_COMPLETED, Future, wait
 from dataclasses import dataclass, field
 
 import pandas as pd
 from tqdm import tqdm
 
-from capacity.analysis.headway import HeadwaySearch, Probe, judge
+from capacity.analysis.headway import HeadwaySearch, Probe, Search, Trial, judge
+from capacity.analysis.scan import ScanSearch
 from capacity.run.executors import Executor
 from capacity.run.plans import run_spec
 from capacity.run.records import RunRecords
@@ -53,6 +56,7 @@ class RunLog:
     wall_s: float
     steps: int
     error: str = ""
+    offset_s: float = 0.0  # the scan's offset of the directions after the first
 
 
 @dataclass(frozen=True, slots=True)
@@ -74,7 +78,7 @@ class StudyResult:
 class _Task:
     point: SweepPoint
     plan: SchemePlan
-    search: HeadwaySearch
+    search: Search
     unimpeded_s: dict[str, float] | None = None  # by "direction|stock", once all are in
     lone_runs: dict[str, float] = field(default_factory=dict)
     n_types: int = 1  # train types of the mix: one unimpeded run each
@@ -86,7 +90,8 @@ class _Task:
     report_key: str | None = None
     report_wanted: bool = False
     dead: bool = False  # its unimpeded run failed: nothing to compare a headway with
-    busy: set[float] = field(default_factory=set)
+    busy: set[Trial] = field(default_factory=set)
+    bottlenecks: dict[Trial, str] = field(default_factory=dict)  # RunRecords.bottleneck
 
     @property
     def name(self) -> str:
@@ -101,6 +106,7 @@ class _Pending:
     spec: RunSpec
     key: str
     started_s: float
+    offset_s: float = 0.0
 
 
 class Engine:
@@ -150,18 +156,20 @@ class Engine:
                 self._submit(task, "timetable", task.point.study.timetable.headway_s,
                              record=True)
             return
-        for h in task.search.pending():
-            if h not in task.busy:
-                task.busy.add(h)
-                self._submit(task, "search", h)
-        if (self._report_runs and not task.search.pending() and not task.busy
+        for trial in task.search.trials():
+            if trial not in task.busy:
+                task.busy.add(trial)
+                self._submit(task, "search", trial.headway_s, offset_s=trial.offset_s)
+        if (self._report_runs and not task.search.trials() and not task.busy
                 and not task.report_wanted and math.isfinite(task.search.min_headway_s)):
             task.report_wanted = True
-            self._submit(task, "report", task.search.min_headway_s, record=True)
+            self._submit(task, "report", task.search.min_headway_s, record=True,
+                         offset_s=task.search.best_offset_s)
 
     def _submit(self, task: _Task, purpose: str, headway_s: float, n_trains: int | None = None,
-                record: bool = False, train_type: int | None = None) -> None:
-        spec = run_spec(task.point.study, task.plan, headway_s, n_trains)
+                record: bool = False, train_type: int | None = None, offset_s: float = 0.0
+                ) -> None:
+        spec = run_spec(task.point.study, task.plan, headway_s, n_trains, offset_s)
         spec = dataclasses.replace(spec, record_trajectories=record)
         if train_type is not None and spec.train_types:  # a lone train of one type of the mix
             spec = dataclasses.replace(spec, train_types=(spec.train_types[train_type],),
@@ -176,7 +184,8 @@ class Engine:
         else:
             future = self._executor.submit(spec)
         self._running[future] = _Pending(task, purpose, headway_s, spec, key,
-                                         -1.0 if cached is not None else time.perf_counter())
+                                         -1.0 if cached is not None else time.perf_counter(),
+                                         offset_s)
         self._bar.total += 1
         self._bar.refresh()
 
@@ -192,25 +201,37 @@ class Engine:
         self._records[pending.key] = records
         self._log(pending, "cached" if cached else "ran", records)
         task.safety.add(records)
-        if pending.purpose == "unimpeded":
+        if pending.purpose == "unimpeded" and records.failure:
+            task.dead = True
+            self._progress(f"  {task.name:<40} unimpeded run fails: {records.failure}")
+        elif pending.purpose == "unimpeded":
             frame = _by_stock(records.run_time_frame())
             task.lone_runs.update(zip(frame["direction"], frame["run_time_s"], strict=True))
             if len(task.lone_runs) == task.n_references * len(set(frame["direction"])):
                 task.unimpeded_s = dict(task.lone_runs)
         elif pending.purpose == "search":
-            self._record_probe(task, pending.headway_s, records)
+            self._record_probe(task, Trial(pending.headway_s, pending.offset_s), records)
+        elif pending.purpose == "timetable" and records.failure:
+            task.timetable_probe = Probe(math.nan, math.nan, math.inf, False)
         elif pending.purpose == "timetable":
             task.timetable_probe = judge(math.nan, _by_stock(records.run_time_frame()),
                                          _unimpeded_s(task), task.point.study.sweep.tolerance)
 
-    def _record_probe(self, task: _Task, headway_s: float, records: RunRecords) -> None:
+    def _record_probe(self, task: _Task, trial: Trial, records: RunRecords) -> None:
+        """Judge a search run; one whose timetable could not be run to its end (a deadlock,
+        stalled trains: ``RunRecords.failure``) fails its headway."""
         tolerance = task.point.study.sweep.tolerance
-        probe = judge(headway_s, _by_stock(records.run_time_frame()), _unimpeded_s(task),
-                      tolerance)
+        if records.failure:
+            probe = Probe(trial.headway_s, math.nan, math.inf, False, trial.offset_s)
+        else:
+            probe = judge(trial.headway_s, _by_stock(records.run_time_frame()),
+                          _unimpeded_s(task), tolerance, trial.offset_s)
         task.search.record(probe)
-        task.busy.discard(headway_s)
-        verdict = "ok" if probe.passed else "late"
-        self._progress(f"  {task.name:<40} headway {headway_s:7.1f} s  "
+        task.busy.discard(trial)
+        task.bottlenecks[trial] = records.bottleneck
+        verdict = f"fails: {records.failure}" if records.failure else (
+            "ok" if probe.passed else "late")
+        self._progress(f"  {task.name:<40} headway {trial.headway_s:7.1f} s{_offset(trial)}  "
                   f"worst delay {probe.max_excess:6.1%}  {verdict}")
 
     def _failed(self, pending: _Pending, exc: BaseException) -> None:
@@ -219,11 +240,12 @@ class Engine:
         folder = self._store.save_failure(pending.key, pending.spec, log)
         task.failures += 1
         self._log(pending, "failed", None, f"{type(exc).__name__}: {exc}")
-        self._progress(f"  {task.name:<40} headway {pending.headway_s:7.1f} s  FAILED "
-                  f"({type(exc).__name__}; log in {folder})")
+        trial = Trial(pending.headway_s, pending.offset_s)
+        self._progress(f"  {task.name:<40} headway {pending.headway_s:7.1f} s{_offset(trial)}  "
+                  f"FAILED ({type(exc).__name__}; log in {folder})")
         if pending.purpose == "search":
-            task.search.record(Probe(pending.headway_s, math.nan, math.inf, False))
-            task.busy.discard(pending.headway_s)
+            task.search.record(Probe(trial.headway_s, math.nan, math.inf, False, trial.offset_s))
+            task.busy.discard(trial)
         elif pending.purpose == "unimpeded":
             task.dead = True
 
@@ -233,7 +255,7 @@ class Engine:
         self._runs.append(RunLog(
             pending.key, pending.task.point.label, pending.task.plan.label, pending.purpose,
             pending.headway_s, pending.spec.seed, status, wall_s,
-            records.steps if records is not None else 0, error))
+            records.steps if records is not None else 0, error, pending.offset_s))
         self._bar.update(1)
         running = sum(1 for p in self._running.values() if p.started_s >= 0)
         self._bar.set_postfix(running=running, cached=self._count("cached"),
@@ -257,14 +279,27 @@ def _by_stock(run_times: pd.DataFrame) -> pd.DataFrame:
     return keyed
 
 
-def _search_of(point: SweepPoint) -> HeadwaySearch:
-    sweep = point.study.sweep
+def _offset(trial: Trial) -> str:
+    """The progress line's offset, shown only for a run with one."""
+    return f" offset {trial.offset_s:6.1f} s" if trial.offset_s else ""
+
+
+def _search_of(point: SweepPoint) -> Search:
+    """The ``[sweep] search``; a scan of one direction has only offset 0 to try (the offset
+    shifts the directions after the first)."""
+    sweep, timetable = point.study.sweep, point.study.timetable
+    if sweep.search == "scan":
+        offsets = sweep.offsets if len(timetable.directions) > 1 else (0.0,)
+        return ScanSearch(sweep.scan_grid_s(), offsets, sweep.resolution_s)
     return HeadwaySearch(sweep.coarse_headways_s, sweep.resolution_s)
 
 
 def _result(task: _Task) -> SchemeResult:
     study, search = task.point.study, task.search
-    probes = tuple(sorted(search.probes.values(), key=lambda p: p.headway_s))
+    scan, probes = None, search.probe_list
+    if isinstance(search, ScanSearch):
+        # the run-time chart's points: a scan's best offset at each headway (all in ``scan``)
+        scan, probes = search.result(), search.best_probes()
     if task.dead:
         status, min_headway_s = "failed (unimpeded run)", math.nan
     elif task.given:
@@ -278,7 +313,14 @@ def _result(task: _Task) -> SchemeResult:
         status = f"{status}, {task.failures} failed run(s)"
     return SchemeResult(task.plan, separation_m(study, task.plan), task.unimpeded_s or {},
                         probes, min_headway_s, status, analytic_tph(study, task.plan),
-                        task.safety)
+                        task.safety, None if task.given or task.dead else scan,
+                        _bottleneck(task, probes, min_headway_s))
+
+
+def _bottleneck(task: _Task, probes: Sequence[Probe], min_headway_s: float) -> str:
+    """The section trains were held before longest in the run at the minimum headway."""
+    at = [p.trial for p in probes if p.passed and p.headway_s == min_headway_s]
+    return task.bottlenecks.get(at[0], "") if at else ""
 
 
 def run_study(study: Study, engine: Engine) -> StudyResult:

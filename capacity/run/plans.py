@@ -90,6 +90,7 @@ def corridor_of(study: Study) -> CorridorSpec:
         curves=n.curves,
         station_positions_m=positions,
         station_dwell_s=n.station_dwell_s,
+        single_track_m=n.single_track_m,
     )
 
 
@@ -223,13 +224,17 @@ def run_spec(
     scheme: SchemePlan,
     headway_s: float,
     n_trains: int | None = None,
+    offset_s: float = 0.0,
 ) -> RunSpec:
-    """One run of ``scheme`` at ``headway_s``; ``n_trains=1`` gives the unimpeded run."""
-    timetable = timetable_of(study, headway_s)
+    """One run of ``scheme`` at ``headway_s``, the directions after the first shifted by
+    ``offset_s`` (the scan search); ``n_trains=1`` gives the unimpeded run."""
+    timetable = dataclasses.replace(timetable_of(study, headway_s), offset_s=offset_s)
     if n_trains is not None:  # a lone train: the generated timetable, not the given one
         timetable = dataclasses.replace(timetable, trains_per_direction=n_trains, departures=())
+    # the offset is named only when there is one: the runs without keep their keys
+    offset = f", offset {offset_s:g} s" if offset_s else ""
     run_id = (
-        f"{scheme.label} at headway {headway_s:g} s "
+        f"{scheme.label} at headway {headway_s:g} s{offset} "
         f"({timetable.trains_per_direction} trains per direction)"
     )
     sim = study.simulation

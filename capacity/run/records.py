@@ -92,6 +92,12 @@ class RunRecords:
     tracks: Mapping[str, TrackDatabase] = field(default_factory=dict)
     # one row per train per step (TRAJECTORY_COLUMNS), recorded only when the run asks for it
     trajectories: tuple[tuple[str, str, float, float, float, float, float, float], ...] = ()
+    # train-seconds trains were held by their MA, by the track section it ended on (the
+    # section they waited to enter; a train held at its starter: its first section)
+    held_s: Mapping[str, float] = field(default_factory=dict)
+    # why the timetable could not be run to its end (a deadlock, stalled trains; "" if it
+    # was): the records hold the trains that finished, and the headway fails
+    failure: str = ""
 
     def supervision_frame(self) -> pd.DataFrame:
         return pd.DataFrame(list(self.supervision), columns=list(SUPERVISION_COLUMNS))
@@ -103,6 +109,13 @@ class RunRecords:
     def overruns(self) -> int:
         """Approaches whose margin went negative."""
         return sum(1 for a in self.approaches if a.min_margin_m < 0.0)
+
+    @property
+    def bottleneck(self) -> str:
+        """The section trains were held before longest (ties: the first by id; "" if none)."""
+        if not self.held_s:
+            return ""
+        return min(self.held_s, key=lambda k: (-self.held_s[k], k))
 
     @property
     def min_margin_m(self) -> float:

@@ -4,15 +4,19 @@
 table              one row per
 =================  =============================================================================
 ``summary``        scheme x sweep point: minimum headway, TPH, Appendix C TPH, safety margins
-``sweep``          simulated headway of a search: worst run time and delay, passed
-``runs``           run: its key (the run folder), purpose, headway, seed, status, wall time
+``sweep``          simulated headway of a search: worst run time and delay, passed (a scan: the
+                   best offset of each headway)
+``scan``           (only for ``[sweep] search = "scan"``) simulated headway x offset: passed,
+                   worst delay, ``stage`` scan or refine -- the whole pass/fail pattern
+``runs``           run: its key (the run folder), purpose, headway, seed, status, wall time,
+                   offset
 ``passages``       train x station of every run: arrive, depart (or through) times
 ``run_times``      train of every run: scheduled departure to last station
 ``approaches``     MA approach of every run: the smallest margin under the true adhesion
 ``trajectories``   train x step of the report runs (the minimum headway of each scheme)
 =================  =============================================================================
 
-``summary`` and ``sweep`` carry the sweep point's axis values as columns and its label
+``summary``, ``sweep`` and ``scan`` carry the sweep point's axis values as columns and its label
 (``point``); the per-run tables carry ``run`` (the run's key), ``point``, ``scheme``,
 ``purpose`` and ``headway_s``.  ``capacity results OUT`` reads ``summary.parquet`` back.
 """
@@ -29,7 +33,7 @@ import pandas as pd
 
 from capacity.run.engine import StudyResult
 from capacity.run.records import RunRecords
-from capacity.run.tables import summary_frame, sweep_frame
+from capacity.run.tables import scan_frame, summary_frame, sweep_frame
 from capacity.study.axes import SweepPoint
 
 
@@ -49,6 +53,11 @@ def summary_table(result: StudyResult) -> pd.DataFrame:
 
 def sweep_table(result: StudyResult) -> pd.DataFrame:
     frames = [sweep_frame([r]).assign(**_point_columns(p)) for p, r in result.results]
+    return pd.concat(frames, ignore_index=True)
+
+
+def scan_table(result: StudyResult) -> pd.DataFrame:
+    frames = [scan_frame([r]).assign(**_point_columns(p)) for p, r in result.results]
     return pd.concat(frames, ignore_index=True)
 
 
@@ -73,9 +82,11 @@ def _per_run(result: StudyResult, frame_of: Callable[[RunRecords], pd.DataFrame]
 def tables(result: StudyResult) -> dict[str, pd.DataFrame]:
     """Every table of the module docstring."""
     report_keys = set(result.report_runs.values())
+    scans = {"scan": scan_table(result)} if any(r.scan for _, r in result.results) else {}
     return {
         "summary": summary_table(result),
         "sweep": sweep_table(result),
+        **scans,
         "runs": runs_table(result),
         "passages": _per_run(result, RunRecords.passage_frame),
         "run_times": _per_run(result, RunRecords.run_time_frame),

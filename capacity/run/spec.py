@@ -8,7 +8,7 @@ study parsing.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, fields
 from typing import Final
 
 from capacity.adhesion.estimator import AdhesionEstimator
@@ -61,6 +61,14 @@ class AdhesionSetup:
 
 @dataclass(frozen=True, slots=True)
 class Timetable:
+    """The trains of a run: every ``headway_s`` in each direction, or the given departures.
+
+    ``offset_s`` shifts every direction after the first of ``directions``: its train k departs
+    at k * headway_s + offset_s (docs/models/headway-search.md).  It is left out of the repr
+    while it is 0, so the run keys (capacity.run.store.run_key hashes the repr) of the runs
+    without an offset stay what they were before the offset existed.
+    """
+
     headway_s: float
     trains_per_direction: int
     dwell_s: float
@@ -68,6 +76,16 @@ class Timetable:
     stop_at_stations: bool
     # a given timetable: (departure s, direction, train type index), the headway unused
     departures: tuple[tuple[float, str, int], ...] = ()
+    offset_s: float = 0.0
+
+    def __post_init__(self) -> None:
+        if not self.offset_s >= 0.0:  # also refuses NaN
+            raise ValueError(f"offset_s must be >= 0, not {self.offset_s}")
+
+    def __repr__(self) -> str:
+        shown = [f for f in fields(self) if f.name != "offset_s" or self.offset_s != 0.0]
+        return (f"{type(self).__qualname__}("
+                + ", ".join(f"{f.name}={getattr(self, f.name)!r}" for f in shown) + ")")
 
 
 @dataclass(frozen=True, slots=True)

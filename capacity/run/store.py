@@ -8,6 +8,8 @@ leaves ``<root>/<key>.failed/`` with its parameters and log; it is retried on th
 
 The key hashes the run's full ``RunSpec`` (everything a run's result depends on: line, stock,
 scheme with its SBD tables, timetable, step, seed, adhesion), the tool's version and SUMO's.
+A timetable's offset enters the key only when it is not 0 (capacity.run.spec.Timetable), so
+the keys of runs made before the scan search existed still find their folders.
 """
 
 from __future__ import annotations
@@ -41,6 +43,7 @@ def run_parameters(spec: RunSpec) -> dict[str, object]:
         "scheme": spec.scheme.label,
         "kind": str(spec.scheme.kind),
         "headway_s": t.headway_s,
+        "offset_s": t.offset_s,
         "trains_per_direction": t.trains_per_direction,
         "directions": list(t.directions),
         "seed": spec.seed,

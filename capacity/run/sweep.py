@@ -12,6 +12,7 @@ from typing import Final
 
 from capacity.analysis.analytic import appendix_c_tph
 from capacity.analysis.headway import Probe
+from capacity.analysis.scan import ScanResult
 from capacity.braking.ieee1698 import sbd_distance_m
 from capacity.model.schemes import Separation
 from capacity.ptc.driving import penalty_separation_m
@@ -51,6 +52,10 @@ class SchemeResult:
     status: str
     tph_analytic: float
     safety: SafetyTally
+    scan: ScanResult | None = None  # the scan search's pattern and offsets (None: bisection)
+    # the track section trains were held before longest at the minimum headway
+    # (capacity.run.records.RunRecords.bottleneck; "" without a passing headway)
+    bottleneck: str = ""
 
     @property
     def tph(self) -> float:

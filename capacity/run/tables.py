@@ -1,4 +1,4 @@
-"""Tables of a study's results: summary.csv, sweep.csv and the console table."""
+"""Tables of a study's results: summary.csv, sweep.csv, scan.csv and the console table."""
 
 from __future__ import annotations
 
@@ -8,6 +8,7 @@ from typing import Any
 
 import pandas as pd
 
+from capacity.analysis.scan import FRACTION_DIGITS, ScanResult
 from capacity.braking.ieee1698 import SbdBreakdown
 from capacity.core.units import m_to_ft, mps_to_mph
 from capacity.model.schemes import (
@@ -21,8 +22,13 @@ from capacity.run.sweep import SchemeResult
 
 SUMMARY_COLUMNS = ("scheme", "kind", "aspects", "separation_m", "separation_ft",
                    "unimpeded_run_time_s", "min_headway_s", "tph", "tph_analytic", "status",
-                   "approaches", "overruns", "min_margin_m", "brake_limited_steps",
+                   "bottleneck", "approaches", "overruns", "min_margin_m", "brake_limited_steps",
                    *INTERVENTION_KEYS)
+#: the summary's columns of a scan search (capacity.analysis.scan), after SUMMARY_COLUMNS
+SCAN_COLUMNS = ("search", "search_rule", "scan_offsets", "best_offset_s", "best_offset_frac",
+                "stable_from_s", "isolated_min_headway_s", "pass_fail_pattern")
+SCAN_TABLE_COLUMNS = ("scheme", "headway_s", "offset_s", "offset_frac", "passed", "max_excess",
+                      "max_run_time_s", "stage")
 
 
 def summary_frame(results: Sequence[SchemeResult]) -> pd.DataFrame:
@@ -38,6 +44,7 @@ def summary_frame(results: Sequence[SchemeResult]) -> pd.DataFrame:
         "tph": r.tph,
         "tph_analytic": r.tph_analytic,
         "status": r.status,
+        "bottleneck": r.bottleneck,
         "approaches": r.safety.approaches,
         "overruns": r.safety.overruns,
         "min_margin_m": r.safety.min_margin_m,
@@ -45,11 +52,41 @@ def summary_frame(results: Sequence[SchemeResult]) -> pd.DataFrame:
     } | {key: r.safety.interventions.get(key, 0) for key in INTERVENTION_KEYS}
         for r in results]
     frame = pd.DataFrame(rows, columns=list(SUMMARY_COLUMNS))
-    return frame.astype({"aspects": "Int64"})
+    frame = frame.astype({"aspects": "Int64"})
+    if any(r.scan is not None for r in results):  # a bisection's summary stays as it was
+        scans = pd.DataFrame([_scan_columns(r.scan) for r in results], columns=SCAN_COLUMNS)
+        frame = pd.concat([frame, scans], axis=1)
+    return frame
+
+
+def _scan_columns(scan: ScanResult | None) -> dict[str, object]:
+    """A scan's summary columns (docs/models/headway-search.md); empty for a scheme without
+    one (a given timetable, a failed unimpeded run)."""
+    if scan is None:
+        return {"search": "scan"}
+    return {"search": "scan", "search_rule": scan.rule,
+            "scan_offsets": ", ".join(f"{f:g}" for f in scan.offsets_frac),
+            "best_offset_s": scan.best_offset_s, "best_offset_frac": scan.best_offset_frac,
+            "stable_from_s": scan.stable_from_s,
+            "isolated_min_headway_s": scan.isolated_min_headway_s,
+            "pass_fail_pattern": scan.pattern}
+
+
+def scan_frame(results: Sequence[SchemeResult]) -> pd.DataFrame:
+    """Every (headway, offset) a scan simulated: the whole pass/fail pattern per scheme;
+    ``stage`` is ``scan`` for the grid, ``refine`` for the bisection after it."""
+    rows = [{"scheme": r.plan.label, "headway_s": p.headway_s, "offset_s": p.offset_s,
+             "offset_frac": round(p.offset_s / p.headway_s, FRACTION_DIGITS),
+             "passed": p.passed, "max_excess": p.max_excess,
+             "max_run_time_s": p.max_run_time_s,
+             "stage": "scan" if p.headway_s in r.scan.grid_s else "refine"}
+            for r in results if r.scan is not None for p in r.scan.probes]
+    return pd.DataFrame(rows, columns=list(SCAN_TABLE_COLUMNS))
 
 
 def sweep_frame(results: Sequence[SchemeResult]) -> pd.DataFrame:
-    """Every simulated headway of every scheme (the points of the run-time chart)."""
+    """Every simulated headway of every scheme (the points of the run-time chart); for a
+    scan, each headway's best offset (``scan_frame`` has every offset)."""
     rows = [{"scheme": r.plan.label, "headway_s": p.headway_s,
              "max_run_time_s": p.max_run_time_s, "max_excess": p.max_excess,
              "passed": p.passed} for r in results for p in r.probes]

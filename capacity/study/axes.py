@@ -308,16 +308,29 @@ def describe_study(path: Path | str, study: Study) -> str:
     """The line ``capacity validate`` prints for a good study: schemes, points, runs."""
     points = sweep_points(study)
     sweep = study.sweep
-    coarse = sweep.coarse_headways_s
-    bisect = max(_bisections(b - a, sweep.resolution_s) for a, b in itertools.pairwise(coarse))
-    per_task = 1 + len(coarse) + bisect
+    per_task, detail = _search_runs(study)
     n_schemes, n_points = len(study.schemes), len(points)
     n_seeds = len(sweep.seeds or (study.simulation.seed,))
     return (f"{path}: ok, {_count(n_schemes, 'scheme')}, {_count(n_points, 'sweep point')} "
             f"({_count(len(sweep.axes), 'axis', 'axes')} x {_count(n_seeds, 'seed')}), "
             f"about {n_schemes * n_points * per_task} runs' worth of headway search (per "
-            f"scheme and point: 1 unimpeded, {len(coarse)} coarse, up to {bisect} bisection; "
-            "more if the range must widen)")
+            f"scheme and point: 1 unimpeded, {detail})")
+
+
+def _search_runs(study: Study) -> tuple[int, str]:
+    """Runs of one scheme's search at one point, and how they split."""
+    sweep = study.sweep
+    if sweep.search == "scan":
+        grid = sweep.scan_grid_s()
+        n_offsets = len(sweep.offsets) if len(study.timetable.directions) > 1 else 1
+        refine = max(_bisections(b - a, sweep.resolution_s) for a, b in itertools.pairwise(grid))
+        return (1 + len(grid) * n_offsets + refine,
+                f"{len(grid)} headways x {_count(n_offsets, 'offset')} scanned, up to {refine} "
+                "refining")
+    coarse = sweep.coarse_headways_s
+    bisect = max(_bisections(b - a, sweep.resolution_s) for a, b in itertools.pairwise(coarse))
+    return (1 + len(coarse) + bisect, f"{len(coarse)} coarse, up to {bisect} bisection; "
+            "more if the range must widen")
 
 
 def _count(n: int, one: str, many: str | None = None) -> str:

@@ -43,6 +43,14 @@ from capacity.study.fields import (
 )
 from capacity.study.ptc import PtcConfig
 from capacity.study.schemes import SchemeConfig
+from capacity.study.search import (
+    DEFAULT_OFFSETS,
+    Offsets,
+    ScanHeadways,
+    ScanRangeKey,
+    SearchName,
+    scan_grid_s,
+)
 from capacity.study.stock import SbdConfig, StockConfig, stock_from_config
 
 
@@ -64,6 +72,8 @@ class NetworkConfig(StrictModel):
     curves: tuple[tuple[NonNegativeMetres, PositiveMetres, Metres], ...] = ()  # radius, + left
     station_positions_m: tuple[NonNegativeMetres, ...] | None = None  # instead of the spacing
     station_dwell_s: tuple[NonNegativeSeconds, ...] | None = None  # per station, geographic
+    # single-track intervals [start_m, end_m]; the gaps between are passing loops (networks.lrt)
+    single_track_m: tuple[tuple[NonNegativeMetres, PositiveMetres], ...] = ()
 
     @model_validator(mode="after")
     def _user_folder(self) -> NetworkConfig:
@@ -114,11 +124,19 @@ class SweepConfig(StrictModel):
     ``axes`` maps a key path of the study ("network.mas_mps", "schemes[0].block_length_m") to
     the values it takes, each written as it would be at that key; ``seeds`` (default: the
     ``[simulation] seed``) repeats every point with each seed (capacity.study.axes).
+    ``search`` is the bisection on ``coarse_headways_s`` or the scan of headways x ``offsets``
+    (capacity.study.search).
     """
 
     coarse_headways_s: tuple[PositiveSeconds, ...] = (60.0, 90.0, 120.0, 180.0, 240.0, 360.0)
     resolution_s: PositiveSeconds = 1.0
     tolerance: Annotated[float, Field(gt=0, lt=1)] = 0.02
+    search: SearchName = "bisection"
+    scan_headways_s: ScanHeadways = None
+    scan_from_s: ScanRangeKey = None
+    scan_to_s: ScanRangeKey = None
+    scan_step_s: ScanRangeKey = None
+    offsets: Offsets = DEFAULT_OFFSETS
     axes: dict[str, tuple[Any, ...]] = Field(default_factory=dict)
     seeds: Annotated[tuple[Seed, ...], Field(min_length=1)] | None = None
 
@@ -143,6 +161,11 @@ class SweepConfig(StrictModel):
         if list(headways_s) != sorted(set(headways_s)):
             raise ValueError("must be strictly increasing")
         return headways_s
+
+    def scan_grid_s(self) -> tuple[float, ...]:
+        """The scan's headways (``search = "scan"``)."""
+        return scan_grid_s(self.scan_headways_s, self.scan_from_s, self.scan_to_s,
+                           self.scan_step_s)
 
 
 def _flat_axes(axes: Mapping[Any, Any], prefix: str = "") -> dict[str, Any]:

@@ -1,0 +1,154 @@
+"""The interlocking's limit on every train's movement authority, step by step.
+
+The controller's trains live on their direction's route (route positions, as the track
+database counts them); the interlocking (traci_control.interlocking) walks the same routes on the
+network's track graph.  Each step every train is given to it in timetable order (scheduled
+departure, then id: first come, first served) with the track it must hold ahead of its front:
+
+    horizon = reach(min(v_top, v + 2 a_max dt)) + 2 v_top dt + HOLD_MARGIN_M
+
+where ``reach`` is the distance its own on-board model needs to a limit at that speed
+(capacity.braking.reach): whatever the interlocking refuses beyond its horizon, the train can
+stop for with its own curve, even after accelerating for a step.  The train's MA is the lower of
+the signalling scheme's (following on the same track) and the interlocking's limit (opposing
+trains, direction locks on single track, conflicting movements at junctions).
+
+A network without shared track or conflicting movements (the generated double-track line) has
+nothing to interlock: :meth:`RouteAuthority.of` returns None and the controller runs as before.
+A deadlock among standing trains -- each held by the trains the interlocking names, or by the
+train ahead for the signalling scheme -- ends the run (capacity.core.errors.OperationalFailure)
+naming the trains and sections: its headway fails.
+"""
+
+from __future__ import annotations
+
+from bisect import bisect_right
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field
+from typing import Final
+
+from capacity.braking.reach import ReachTable
+from capacity.core.errors import OperationalFailure
+from capacity.model.track import TrackDatabase
+from capacity.model.track_graph import RoutePiece, TrackGraph
+from traci_control.interlocking import (
+    Deadlock,
+    Grant,
+    Interlocking,
+    InterlockingState,
+    TrainOnRoute,
+    wait_cycle,
+)
+
+HOLD_MARGIN_M: Final = 10.0
+STANDING_MPS: Final = 0.01  # below this a train counts as standing (traci_control.trains)
+_ROUTE_POSITION_TOL_M: Final = 1e-3
+
+
+@dataclass(frozen=True, slots=True)
+class RoutedTrain:
+    """A train as the interlocking sees it this step."""
+
+    vehicle_id: str
+    direction: str
+    train_type: int
+    order: tuple[float, str]  # (scheduled departure s, id): first come, first served
+    front_m: float
+    tail_m: float
+    speed_mps: float
+
+
+@dataclass(slots=True)
+class RouteAuthority:
+    """The interlocking of one run, the directions' routes on its graph, each type's reach."""
+
+    interlocking: Interlocking
+    pieces: Mapping[str, tuple[RoutePiece, ...]]
+    reaches: Sequence[ReachTable]
+    accel_mps2: Sequence[float]
+    top_mps: float
+    dt_s: float
+    state: InterlockingState = field(default_factory=InterlockingState)
+    grants: Mapping[str, Grant] = field(default_factory=dict)  # this step's, by train
+
+    @classmethod
+    def of(cls, graph: TrackGraph, tracks: Mapping[str, TrackDatabase],
+           reaches: Sequence[ReachTable], accel_mps2: Sequence[float], top_mps: float,
+           dt_s: float) -> RouteAuthority | None:
+        """The run's route authority; None where the graph has nothing to interlock."""
+        interlocking = Interlocking(graph)
+        if not (interlocking.runs or graph.conflicts):
+            return None
+        pieces = {d: graph.route(t.edges) for d, t in tracks.items()}
+        for d, t in tracks.items():
+            _check_positions(d, pieces[d], t)
+        return cls(interlocking, pieces, reaches, accel_mps2, top_mps, dt_s)
+
+    def limits_m(self, trains: Sequence[RoutedTrain]) -> dict[str, float]:
+        """Every train's limit (inf: none); the state moves on.  Deadlock: SafetyViolation."""
+        try:
+            self.state, self.grants = self.interlocking.step(self.state, self._on_route(trains))
+        except Deadlock as exc:
+            raise OperationalFailure(str(exc)) from None
+        return {k: g.limit_m for k, g in self.grants.items()}
+
+    def check_deadlock(self, held: Mapping[str, tuple[frozenset[str], str]]) -> None:
+        """Fail on a cycle among trains held at a standstill, each by the trains it waits for
+        (the interlocking's, or the train ahead for the signalling scheme) on a section."""
+        cycle = wait_cycle({k: sorted(w & held.keys()) for k, (w, _) in held.items()})
+        if cycle:
+            raise OperationalFailure(str(Deadlock(cycle, sorted({held[k][1] for k in cycle}))))
+
+    def admits(self, candidate: RoutedTrain, trains: Sequence[RoutedTrain]) -> bool:
+        """Whether a train may be put on the track at its position now (the state is kept):
+        nothing another train holds or a lock the other way covers is under it, and its walk
+        ahead is not refused before its front."""
+        try:
+            _, grants = self.interlocking.step(self.state, self._on_route([*trains, candidate]))
+        except Deadlock:
+            return False
+        under = [p for p in self.pieces[candidate.direction]
+                 if p.end_m > candidate.tail_m and p.start_m < candidate.front_m]
+        if self.interlocking.refuses(self.state, candidate.vehicle_id, under):
+            return False
+        return grants[candidate.vehicle_id].limit_m > candidate.front_m
+
+    def _on_route(self, trains: Sequence[RoutedTrain]) -> list[TrainOnRoute]:
+        return [TrainOnRoute(t.vehicle_id, self.pieces[t.direction], t.front_m, t.tail_m,
+                             self._horizon_m(t), t.speed_mps < STANDING_MPS)
+                for t in sorted(trains, key=lambda t: t.order)]
+
+    def _horizon_m(self, t: RoutedTrain) -> float:
+        reach = self.reaches[t.train_type]
+        ahead_mps = min(self.top_mps, t.speed_mps + 2.0 * self.accel_mps2[t.train_type] * self.dt_s)
+        return reach.reach_m(ahead_mps) + 2.0 * self.top_mps * self.dt_s + HOLD_MARGIN_M
+
+
+def _check_positions(direction: str, pieces: Sequence[RoutePiece], track: TrackDatabase) -> None:
+    """The graph's route positions are the track database's (both count SUMO's way)."""
+    for piece in pieces:
+        expected_m = track.route_position_m(piece.edge, 0.0)
+        if abs(expected_m - piece.start_m) > _ROUTE_POSITION_TOL_M:
+            raise ValueError(f"direction {direction}: edge {piece.edge} starts at "
+                             f"{piece.start_m:.3f} m on the track graph, {expected_m:.3f} m "
+                             f"in the track database")
+
+
+@dataclass(frozen=True, slots=True)
+class RouteSections:
+    """Which physical section each route position of each direction lies on."""
+
+    starts_m: Mapping[str, tuple[float, ...]]
+    sections: Mapping[str, tuple[str, ...]]
+
+    @classmethod
+    def of(cls, graph: TrackGraph, tracks: Mapping[str, TrackDatabase]) -> RouteSections:
+        pieces = {d: graph.route(t.edges) for d, t in tracks.items()}
+        return cls({d: tuple(p.start_m for p in ps) for d, ps in pieces.items()},
+                   {d: tuple(p.section for p in ps) for d, ps in pieces.items()})
+
+    def at(self, direction: str, pos_m: float) -> str:
+        """The section at ``pos_m`` (a piece's start belongs to that piece; beyond the route's
+        end, its last section)."""
+        starts = self.starts_m[direction]
+        return self.sections[direction][max(bisect_right(starts, pos_m) - 1, 0)]
