@@ -105,11 +105,18 @@ class Controller:
         self._trains[vehicle_id] = train
         self._supervision.admit(train)
 
-    def retire(self, vehicle_id: str) -> None:
+    def retire(self, vehicle_id: str, time_s: float = math.nan) -> None:
+        """A train has left the network (at ``time_s``): its record is finished."""
         train = self._trains.pop(vehicle_id)
+        train.left_s = time_s
         close_approach(train)
         self._supervision.forget(vehicle_id)
         self.finished.append(train)
+
+    @property
+    def interlocked(self) -> bool:
+        """Whether the interlocking limits the trains (shared track or conflicts)."""
+        return self._routes is not None
 
     @property
     def active(self) -> int:

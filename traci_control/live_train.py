@@ -30,6 +30,7 @@ class ControlledTrain:
     events: list[Event] = field(default_factory=list)
     approach: list[float] | None = None  # [start_s, end_s, min_margin_m, speed_at_min_mps]
     approaches: list[Approach] = field(default_factory=list)
+    left_s: float = math.nan  # when it left the network at the end of its route
 
 
 def record_margin(train: ControlledTrain, binding: bool, margin_m: float, speed_mps: float,

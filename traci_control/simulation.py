@@ -95,7 +95,7 @@ def sumo_session(
             Path(tmp) / "trains.rou.xml",
             _sumo_stocks(spec),
             spec.mas_mps * MAX_SPEED_FACTOR,
-            {d: net.routes[d] for d in directions},
+            {d: net.routes[d][_first_stop_edge(t):] for d, t in tracks.items()},
             vclass=net.vclass,
         )
         sumo_api.start(
@@ -113,6 +113,19 @@ def sumo_session(
             yield tracks
         finally:
             sumo_api.close()
+
+
+def _first_stop_edge(track: TrackDatabase) -> int:
+    """The index of the route edge a train stands on at its first stop: SUMO's route for
+    the direction starts there (``departPos`` counts along a route's first edge)."""
+    stop_m = track.stations[0].stop_pos_m
+    return max(k for k, start_m in enumerate(track.edge_start_m) if start_m < stop_m)
+
+
+def insertion_offset_m(track: TrackDatabase) -> float:
+    """Where a train is put, its front at its first stop: metres along SUMO's route's first
+    edge (the route position of the stop less that edge's)."""
+    return track.stations[0].stop_pos_m - track.edge_start_m[_first_stop_edge(track)]
 
 
 def _sumo_stocks(spec: RunSpec) -> tuple[RollingStock, ...]:
@@ -184,7 +197,7 @@ class Simulation:
             self.controller.admit(vid, dep.direction, dep.time_s, depart_pos_m, length_m,
                                   dep.train_type)
         for vid in sumo_api.arrived_ids():
-            self.controller.retire(vid)
+            self.controller.retire(vid, time_s)
         _check_collisions(time_s)
         self.controller.step(time_s)
         return time_s
@@ -193,10 +206,11 @@ class Simulation:
     def _insert_due(self, now_s: float) -> None:
         """Put every due train on the track whose starter signal clears: the first due one
         of each direction, once its predecessor is in and its MA lies ahead of it (a train
-        held at the starter keeps its scheduled departure: the wait is delay)."""
+        held at the starter keeps its scheduled departure: the wait is delay).  Where the
+        interlocking works, one train at a time: it sees a train only once SUMO has it in."""
         blocked: set[str] = {d.direction for d in self._waiting.values()}
         for dep in [d for d in self._pending if d.time_s <= now_s + 1e-9]:
-            if dep.direction in blocked:
+            if dep.direction in blocked or (self.controller.interlocked and self._waiting):
                 continue
             blocked.add(dep.direction)
             if not self.controller.admits(dep.vehicle_id, dep.direction, dep.time_s,
@@ -205,7 +219,7 @@ class Simulation:
                 continue
             self._pending.remove(dep)
             sumo_api.add_train(dep.vehicle_id, dep.direction, type_id_of(dep.train_type),
-                               self._tracks[dep.direction].stations[0].stop_pos_m)
+                               insertion_offset_m(self._tracks[dep.direction]))
             self._waiting[dep.vehicle_id] = dep
 
 

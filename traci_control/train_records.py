@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import math
+
 from capacity.model.track import TrackDatabase
 from capacity.run.records import Passage, RunTime
 from traci_control.live_train import ControlledTrain
@@ -20,7 +22,13 @@ def passages_of(train: ControlledTrain, track: TrackDatabase) -> list[Passage]:
 
 
 def run_time_of(train: ControlledTrain, n_stations: int, stock: str = "") -> RunTime | None:
-    """Scheduled departure from the first station to arrival at / passing the last one."""
+    """Scheduled departure from the first station to arrival at / passing the last one; on a
+    route with one station only, to leaving the network at the route's end."""
+    if n_stations == 1:
+        if math.isnan(train.left_s):
+            return None
+        return RunTime(train.vehicle_id, train.direction, train.scheduled_depart_s,
+                       train.left_s, stock)
     last = n_stations - 1
     for event in train.events:
         if event.station_index == last and event.kind in (EventKind.ARRIVE, EventKind.THROUGH):

@@ -210,3 +210,14 @@ def single_track_runs(graph: TrackGraph) -> tuple[frozenset[str], ...]:
         seen |= run
         runs.append(frozenset(run))
     return tuple(runs)
+
+
+def routes_share_track(graph: TrackGraph, routes: Sequence[Sequence[str]]) -> bool:
+    """Whether two of the routes run over one physical section (either way)."""
+    seen: set[str] = set()
+    for edges in routes:
+        sections = {graph.section_of(e).id for e in edges}
+        if sections & seen:
+            return True
+        seen |= sections
+    return False

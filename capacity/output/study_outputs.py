@@ -79,9 +79,13 @@ def _schemes(point: SweepPoint, result: StudyResult) -> list[ReportScheme]:
 def _simulated_tracks(result: StudyResult, point: SweepPoint, plan: SchemePlan
                       ) -> dict[str, TrackDatabase]:
     """The track the scheme's runs at this point simulated (every run of a scheme and point
-    is on the same network); empty if none of them finished."""
+    is on the same network; a lone run may have one direction only); empty if none finished."""
     keys = [r.key for r in result.runs if r.point == point.label and r.scheme == plan.label]
-    return next((dict(result.records[k].tracks) for k in keys if k in result.records), {})
+    tracks: dict[str, TrackDatabase] = {}
+    for k in keys:
+        if k in result.records:
+            tracks |= result.records[k].tracks
+    return tracks
 
 
 def _blocks(scheme: ReportScheme) -> dict[str, tuple[float, ...]] | None:
@@ -150,10 +154,11 @@ def occupancy_pct(study: Study, scheme: ReportScheme, direction: str,
     stops = [s.stop_pos_m for s in scheme.tracks[direction].stations]
     start_s = float(traj["time_s"].min())
     return max(
-        occupancy(trains_in_window(section, start_s, start_s + OCCUPANCY_WINDOW_S),
-                  OCCUPANCY_WINDOW_S)
-        for a, b in itertools.pairwise(stops)
-        if not (section := stairs[(stairs["from_m"] >= a) & (stairs["from_m"] < b)]).empty
+        (occupancy(trains_in_window(section, start_s, start_s + OCCUPANCY_WINDOW_S),
+                   OCCUPANCY_WINDOW_S)
+         for a, b in itertools.pairwise(stops)
+         if not (section := stairs[(stairs["from_m"] >= a) & (stairs["from_m"] < b)]).empty),
+        default=math.nan,  # one station: no section between stations to measure
     )
 
 

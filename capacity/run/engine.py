@@ -31,7 +31,7 @@ from tqdm import tqdm
 from capacity.analysis.headway import HeadwaySearch, Probe, Search, Trial, judge
 from capacity.analysis.scan import ScanSearch
 from capacity.run.executors import Executor
-from capacity.run.plans import run_spec
+from capacity.run.plans import directions_share_track, run_spec
 from capacity.run.records import RunRecords
 from capacity.run.spec import RunSpec, SchemePlan
 from capacity.run.store import RunStore, run_key
@@ -129,9 +129,7 @@ class Engine:
                        given=bool(p.study.timetable.departures))
                  for p in study_points for plan in plans_of(p.study)]
         for task in tasks:
-            for k in range(task.n_types):
-                self._submit(task, "unimpeded", task.point.study.sweep.coarse_headways_s[-1], 1,
-                             train_type=k)
+            self._submit_lone_runs(task)
         try:
             while self._running:
                 done, _ = wait(self._running, return_when=FIRST_COMPLETED)
@@ -145,6 +143,17 @@ class Engine:
         reports = {(t.point.label, t.plan.label): t.report_key for t in tasks if t.report_key}
         return StudyResult(tuple(study_points), results, tuple(self._runs), self._records,
                            reports)
+
+    def _submit_lone_runs(self, task: _Task) -> None:
+        """The unimpeded runs: one train per direction of each type of the mix; where the
+        directions share track, one direction at a time (they would meet)."""
+        study = task.point.study
+        apart = len(study.timetable.directions) > 1 and directions_share_track(study, task.plan)
+        groups = [(d,) for d in study.timetable.directions] if apart else [None]
+        for k in range(task.n_types):
+            for directions in groups:
+                self._submit(task, "unimpeded", study.sweep.coarse_headways_s[-1], 1,
+                             train_type=k, directions=directions)
 
     def _advance(self, task: _Task) -> None:
         """Submit what the task needs next: search headways, then its report run."""
@@ -167,10 +176,14 @@ class Engine:
                          offset_s=task.search.best_offset_s)
 
     def _submit(self, task: _Task, purpose: str, headway_s: float, n_trains: int | None = None,
-                record: bool = False, train_type: int | None = None, offset_s: float = 0.0
-                ) -> None:
+                record: bool = False, train_type: int | None = None, offset_s: float = 0.0,
+                directions: tuple[str, ...] | None = None) -> None:
         spec = run_spec(task.point.study, task.plan, headway_s, n_trains, offset_s)
         spec = dataclasses.replace(spec, record_trajectories=record)
+        if directions is not None:  # a lone run of some directions only
+            spec = dataclasses.replace(
+                spec, run_id=f"{spec.run_id}, {' '.join(directions)} only",
+                timetable=dataclasses.replace(spec.timetable, directions=directions))
         if train_type is not None and spec.train_types:  # a lone train of one type of the mix
             spec = dataclasses.replace(spec, train_types=(spec.train_types[train_type],),
                                        train_sbds=(spec.train_sbds[train_type],))
@@ -207,7 +220,8 @@ class Engine:
         elif pending.purpose == "unimpeded":
             frame = _by_stock(records.run_time_frame())
             task.lone_runs.update(zip(frame["direction"], frame["run_time_s"], strict=True))
-            if len(task.lone_runs) == task.n_references * len(set(frame["direction"])):
+            n_directions = len(task.point.study.timetable.directions)
+            if len(task.lone_runs) == task.n_references * n_directions:
                 task.unimpeded_s = dict(task.lone_runs)
         elif pending.purpose == "search":
             self._record_probe(task, Trial(pending.headway_s, pending.offset_s), records)
@@ -318,8 +332,11 @@ def _result(task: _Task) -> SchemeResult:
 
 
 def _bottleneck(task: _Task, probes: Sequence[Probe], min_headway_s: float) -> str:
-    """The section trains were held before longest in the run at the minimum headway."""
+    """The section trains were held before longest in the run at the minimum headway (with
+    none: at the longest headway tried, the run closest to working)."""
     at = [p.trial for p in probes if p.passed and p.headway_s == min_headway_s]
+    if not at and probes:
+        at = [max(probes, key=lambda p: p.headway_s).trial]
     return task.bottlenecks.get(at[0], "") if at else ""
 
 

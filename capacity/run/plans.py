@@ -21,6 +21,7 @@ from capacity.core.errors import StudyError
 from capacity.core.units import m_to_ft
 from capacity.model.schemes import SchemeKind, Separation
 from capacity.model.stock import RollingStock
+from capacity.model.track_graph import routes_share_track
 from capacity.ptc.driving import PtcSetup
 from capacity.ptc.engineer import EngineerRules
 from capacity.ptc.perturbation import Spreads
@@ -30,6 +31,7 @@ from capacity.run.spec import (
     RunSpec,
     SchemePlan,
     Timetable,
+    built_network,
 )
 from capacity.study.adhesion import AdhesionConfig
 from capacity.study.ptc import PtcConfig
@@ -47,6 +49,7 @@ from capacity.study.schemes import (
 from capacity.study.stock import stock_from_config
 from networks.build import BuiltNetwork, build_network, default_corridor
 from networks.lrt import CorridorSpec
+from networks.track_graph import track_graph
 from networks.user import UserLine, load_user_line, user_network
 
 #: The estimator's prior coefficients (dry, water, grease): conservative for the contaminant
@@ -217,6 +220,15 @@ def _departures(study: Study) -> tuple[tuple[float, str, int], ...]:
     names = list(dict.fromkeys(d.train for d in study.timetable.departures))
     return tuple((d.time_s, d.direction, names.index(d.train))
                  for d in study.timetable.departures)
+
+
+def directions_share_track(study: Study, scheme: SchemePlan) -> bool:
+    """Whether trains of different directions run over the same physical track (single
+    track, a shared platform): their lone runs then run one direction at a time."""
+    spec = run_spec(study, scheme, study.timetable.headway_s, 1)
+    net = built_network(spec)
+    graph = track_graph(net.net_file, net.additional_file)
+    return routes_share_track(graph, [net.routes[d] for d in spec.timetable.directions])
 
 
 def run_spec(
