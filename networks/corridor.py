@@ -28,6 +28,10 @@ Single track. ``single_track_m`` lists ``(start_m, end_m)`` chainage intervals o
 while empty, so a double-track corridor's repr (which run keys hash) is what it was before the
 field existed.
 
+Branch. ``branch`` (``networks.branch_rules.BranchSpec``, None: no branch) joins a double-track
+branch to the trunk at a flat junction or a flyover; layout in ``networks.branch``, rules in
+``networks.branch_rules``. Left out of the repr while None, as ``single_track_m`` while empty.
+
 >>> spec = CorridorSpec(speed_limits=((600.0, 1000.0, 16.0),), curves=((2000.0, 2500.0, 500.0),))
 >>> spec.cut_chainages_m()
 (600.0, 1000.0, 2000.0, 2500.0)
@@ -48,6 +52,7 @@ from dataclasses import dataclass, fields
 from itertools import pairwise
 from typing import Final
 
+from networks.branch_rules import BranchSpec, check_branch
 from networks.geometry import (
     CHAINAGE_TOL_M,
     Section,
@@ -63,6 +68,7 @@ __all__ = [
     "M_PER_MILE",
     "STARTER_SIGNAL_OFFSET_M",
     "SWITCH_LENGTH_M",
+    "BranchSpec",
     "CorridorSpec",
 ]
 
@@ -90,7 +96,8 @@ class CorridorSpec:
     ``(start_m, end_m, value)``. ``station_positions_m`` (0 first, strictly increasing, the last
     at ``line_length_m``) replaces the regular ``station_spacing_m``; ``station_dwell_s`` has
     one dwell per station in geographic order. ``single_track_m`` are the ``(start_m, end_m)``
-    chainage intervals of single track (empty: double track).
+    chainage intervals of single track (empty: double track); ``branch`` a branch joining the
+    trunk (None: none).
     """
 
     name: str = "lrt"
@@ -111,10 +118,13 @@ class CorridorSpec:
     station_dwell_s: tuple[float, ...] | None = None
     station_positions_m: tuple[float, ...] | None = None
     single_track_m: tuple[tuple[float, float], ...] = ()
+    branch: BranchSpec | None = None
 
     def __repr__(self) -> str:
-        """The dataclass repr, without ``single_track_m`` while it is empty (module docstring)."""
-        shown = [f.name for f in fields(self) if f.name != "single_track_m" or self.single_track_m]
+        """The dataclass repr, without ``single_track_m`` while it is empty and ``branch`` while
+        it is None (module docstring)."""
+        hidden = {"single_track_m": not self.single_track_m, "branch": self.branch is None}
+        shown = [f.name for f in fields(self) if not hidden.get(f.name, False)]
         return f"{type(self).__qualname__}({', '.join(f'{n}={getattr(self, n)!r}' for n in shown)})"
 
     def __post_init__(self) -> None:
@@ -137,6 +147,7 @@ class CorridorSpec:
             self.single_track_m, self.station_chainages_m, self.platform_length_m,
             self.cut_chainages_m(),
         )  # fmt: skip
+        check_branch(self)
 
     def _normalise(self) -> None:
         """Lists (as a study's TOML gives them) become tuples of floats, so the spec hashes."""
@@ -285,9 +296,9 @@ class CorridorSpec:
 
     @property
     def chainage_lengths(self) -> bool:
-        """Whether edges get explicit chainage lengths (``gradients``, ``curves`` or
-        ``single_track_m`` given)."""
-        return bool(self.gradients or self.curves or self.single_track_m)
+        """Whether edges get explicit chainage lengths (``gradients``, ``curves``,
+        ``single_track_m`` or ``branch`` given)."""
+        return bool(self.gradients or self.curves or self.single_track_m or self.branch)
 
     def signal_distances_m(self, direction: str = "up") -> tuple[float, ...]:
         """Signals by distance from the first station's stopping point, running direction.

@@ -64,6 +64,11 @@ Single track (``single_track_m``; pieces in ``networks.single_track``, rules in
 - Lengths: single track implies chainage lengths (as ``gradients`` or ``curves`` do), so both
   routes are chainage plus 0.1 m per junction (down's turnouts cover their 50 m of chainage).
 
+Branch (``branch``; layout in ``networks.branch``, rules in ``networks.branch_rules``): a double
+track branch on the right of up, joined at a flat junction or a flyover; it adds the routes
+``branch_up`` and ``branch_down``, splits both trunk tracks at the junction (and up at a flat
+junction's diamond) and implies chainage lengths.
+
 >>> spec = CorridorSpec(name="tiny", line_length_m=2000.0, n_stations=3, station_spacing_m=1000.0)
 >>> nodes, edges, routes = corridor_layout(spec)
 >>> routes["up"]
@@ -89,6 +94,7 @@ from pathlib import Path
 from typing import Final
 from xml.sax.saxutils import quoteattr
 
+from networks.branch import branch_layout, trunk_cuts_m, trunk_signals_m
 from networks.corridor import DIRECTIONS, STARTER_SIGNAL_OFFSET_M, CorridorSpec
 from networks.geometry import CHAINAGE_TOL_M, Alignment
 from networks.plain import PlainEdge, PlainNode
@@ -248,8 +254,9 @@ def _direction_layout(
     spec: CorridorSpec, plan: Alignment, direction: str
 ) -> tuple[list[PlainNode], list[PlainEdge], tuple[str, ...]]:
     """Nodes, edges and route of one direction on its own track."""
-    t = _Track(spec, plan, direction, track_cuts_m(spec, direction))
+    t = _Track(spec, plan, direction, trunk_cuts_m(spec, direction, track_cuts_m(spec, direction)))
     signals_m = track_signals_m(spec, direction, _signal_chainages_m(t))
+    signals_m = trunk_signals_m(spec, direction, signals_m)
     majors = _majors(t, signals_m)
     nodes: list[PlainNode] = []
     edges: list[PlainEdge] = []
@@ -264,7 +271,8 @@ def _direction_layout(
 def corridor_layout(
     spec: CorridorSpec,
 ) -> tuple[list[PlainNode], list[PlainEdge], dict[str, tuple[str, ...]]]:
-    """Nodes, edges and routes of both directions (down over the single track, if any)."""
+    """Nodes, edges and routes of both directions (down over the single track, if any), and of
+    the branch's two routes, if any."""
     plan = Alignment(spec.curves)
     layouts = {d: _direction_layout(spec, plan, d) for d in DIRECTIONS}
     if spec.single_track_m:
@@ -273,7 +281,11 @@ def corridor_layout(
         layouts["down"] = (d_nodes, d_edges, tuple(e.edge_id for e in d_edges))
     nodes = [n for d in DIRECTIONS for n in layouts[d][0]]
     edges = [e for d in DIRECTIONS for e in layouts[d][1]]
-    return nodes, edges, {d: layouts[d][2] for d in DIRECTIONS}
+    routes = {d: layouts[d][2] for d in DIRECTIONS}
+    if spec.branch is not None:
+        b_nodes, b_edges, b_routes = branch_layout(spec, plan, layouts["up"], layouts["down"])
+        nodes, edges, routes = [*nodes, *b_nodes], [*edges, *b_edges], {**routes, **b_routes}
+    return nodes, edges, routes
 
 
 def _num(value: float) -> str:
@@ -333,10 +345,11 @@ def _stops_xml(spec: CorridorSpec, nodes: list[PlainNode], edges: list[PlainEdge
             continue
         length_m, _ = _lane_length_m(spec, by_id, e)
         end_m = spec.platform_length_m if e.platform_at_start else length_m
+        name = e.stop_name or f"Station {e.station_number}"
         yield (
             f'    <trainStop id="{e.stop_id}" lane="{e.edge_id}_0" '
             f'startPos="{_num(end_m - spec.platform_length_m)}" endPos="{_num(end_m)}" '
-            f'name={quoteattr(f"Station {e.station_number}")} friendlyPos="true"/>'
+            f'name={quoteattr(name)} friendlyPos="true"/>'
         )
     yield "</additional>"
 

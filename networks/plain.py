@@ -34,7 +34,8 @@ class PlainEdge:
     direction) the edge holds, if any, and ``stop_id`` its trainStop's id: the platform ends at
     the edge's end (the station node), or with ``platform_at_start`` begins at the edge's start
     (down on a single track, sharing the up platform). ``span_m`` is the chainage the edge
-    covers; ``bidi_of`` the edge it is netconvert's reverse twin of (None: in the edge file).
+    covers; ``bidi_of`` the edge it is netconvert's reverse twin of (None: in the edge file);
+    ``stop_name`` the trainStop's name (None: "Station <station_number>").
     """
 
     edge_id: str
@@ -48,3 +49,4 @@ class PlainEdge:
     span_m: float
     inner_points: tuple[tuple[float, float, float], ...]
     bidi_of: str | None
+    stop_name: str | None = None

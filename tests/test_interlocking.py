@@ -213,3 +213,50 @@ def test_no_train_is_put_on_track_another_holds_or_locks_the_other_way() -> None
     assert not lock.refuses(state, "W", [p for p in west if p.section == "bW"])
     assert not lock.refuses(state, "E2", [p for p in PASSING.route(EAST) if p.section == "aE"]
                             ) or "aE" in {PASSING.section_of(e).id for e in state.holds["E"].edges}
+
+
+def test_a_refused_train_stops_clear_of_the_junction() -> None:
+    """With a 50 m clearance W stops 50 m short of the single track (the fouling point) and
+    looks that much further ahead; a train already inside the clearance stops at the track."""
+    lock = Interlocking(PASSING, clearance_m=50.0)
+    east = train(PASSING, "E", EAST, 290.0)
+    _, grants = lock.step(InterlockingState(), [east, train(PASSING, "W", WEST, 200.0,
+                                                            horizon_m=60.0)])
+    assert grants["W"].limit_m == 250.0
+    _, grants = lock.step(InterlockingState(), [east, train(PASSING, "W", WEST, 280.0)])
+    assert grants["W"].limit_m == 300.0
+
+
+def _on(name: str, route: tuple[str, ...], front_m: float, service: str,
+        horizon_m: float = 500.0) -> TrainOnRoute:
+    return TrainOnRoute(name, MERGE.route(route), front_m, front_m - 100.0, horizon_m,
+                        route=service)
+
+
+@pytest.mark.parametrize("follow_tail", [True, False])
+def test_a_train_of_another_service_ahead_is_followed(follow_tail: bool) -> None:
+    """B (from y) is 350 m into z; A (from x) has just passed the merge onto z behind it:
+    moving block follows B's tail (1000 + 250), fixed block stays out of A's next piece, so
+    with A already on z it follows the tail too; A approaching z stops short of it."""
+    lock = Interlocking(MERGE, clearance_m=50.0, follow_tail=follow_tail)
+    b = _on("B", ("y", "z"), 1350.0, "branch")
+    _, grants = lock.step(InterlockingState(), [b, _on("A", ("x", "z"), 1100.0, "trunk")])
+    assert grants["A"].limit_m == 1250.0 and grants["A"].waits_for == {"B"}
+    _, grants = lock.step(InterlockingState(), [b, _on("A", ("x", "z"), 700.0, "trunk")])
+    assert grants["A"].limit_m == (1250.0 if follow_tail else 950.0)
+
+
+def test_at_a_merge_the_train_that_holds_the_track_first_goes_first() -> None:
+    """A and B both approach z; B, first in the timetable, holds z: A waits short of it."""
+    lock = Interlocking(MERGE, clearance_m=50.0)
+    _, grants = lock.step(InterlockingState(), [_on("B", ("y", "z"), 800.0, "branch"),
+                                                   _on("A", ("x", "z"), 900.0, "trunk")])
+    assert grants["B"].limit_m == float("inf")
+    assert grants["A"].limit_m == 950.0 and grants["A"].waits_for == {"B"}
+
+
+def test_trains_of_one_service_are_left_to_the_signalling_scheme() -> None:
+    lock = Interlocking(MERGE, clearance_m=50.0)
+    _, grants = lock.step(InterlockingState(), [_on("B", ("x", "z"), 1350.0, "trunk"),
+                                               _on("A", ("x", "z"), 1100.0, "trunk")])
+    assert grants["A"].limit_m == float("inf")

@@ -39,6 +39,24 @@ def _spec(study: Study, headway_s: float) -> RunSpec:
     return run_spec(study, plans_of(study)[0], headway_s)
 
 
+def _between(graph: TrackGraph, a: frozenset[str], b: frozenset[str]) -> set[str]:
+    """The sections (the loop's tracks) reached from run ``a`` and from run ``b`` without
+    entering either run."""
+    def reach(start: frozenset[str]) -> set[str]:
+        seen: set[str] = set()
+        todo = [*start]
+        while todo:
+            here = todo.pop()
+            for j in graph.junctions:
+                for m in j.movements:
+                    ends = {graph.section_of(m.from_edge).id, graph.section_of(m.to_edge).id}
+                    if here in ends:
+                        todo += [e for e in ends - seen - a - b]
+                        seen |= ends - a - b
+        return seen
+    return reach(a) & reach(b)
+
+
 def _sections_under(graph: TrackGraph, edges: tuple[str, ...], front_m: float,
                     tail_m: float) -> set[str]:
     return {p.section for p in graph.route(edges) if p.end_m > tail_m and p.start_m < front_m}
@@ -75,19 +93,22 @@ def _live(sim: Simulation, direction: str, spec: RunSpec) -> list[str]:
 
 @pytest.mark.parametrize("kind", ["fixed-block", "moving-block-worst-case"])
 def test_opposing_trains_never_share_a_single_track_section(kind: str) -> None:
-    """Three trains each way, leaving together: they meet, but never on the single track."""
+    """Three trains each way, the directions leaving together: they meet (at the loop, which
+    holds one train each way), but never on the single track."""
     study = _study(kind, 90.0, 3)
-    spec = _spec(study, 300.0)
+    spec = _spec(study, 600.0)
     net = built_network(spec)
-    runs = single_track_runs(track_graph(net.net_file, net.additional_file))
+    graph = track_graph(net.net_file, net.additional_file)
+    runs = single_track_runs(graph)
     assert len(runs) == 2
+    loop = _between(graph, *runs)
     both_on_a_run = 0
     met = False
     for on in _occupancy(spec):
         for run_sections in runs:
             directions = set().union(*(on.get(s, set()) for s in run_sections))
             both_on_a_run += len(directions) > 1
-        met |= any(len(d) > 0 for s, d in on.items() if not any(s in r for r in runs))
+        met |= {"up", "down"} <= set().union(*(on.get(s, set()) for s in loop))
     assert both_on_a_run == 0 and met
 
 

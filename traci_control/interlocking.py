@@ -16,8 +16,15 @@ train's route is walked ahead of its front, piece by piece (capacity.model.track
 3. **Conflicting movements.**  A movement through a junction that conflicts with one another
    train holds (a switch set the other way, a merge, a flat crossing) stops the walk at the
    junction until that train's tail has cleared it.
-Following a train the same way on the same track is not the interlocking's business: the
-signalling scheme gives that limit (fixed block: signals; moving block: the tail ahead).
+4. **Another route's train ahead.**  A train of another route (another service, merged onto
+   this track) on an edge ahead stops the walk at its tail (``follow_tail``: moving block) or
+   short of that edge's piece (fixed block: the section is its block); one that holds the edge
+   ahead of itself (it is about to take it, at a merge) stops the walk short of the piece.
+Following a train of the same route is not the interlocking's business: the signalling scheme
+gives that limit (fixed block: signals; moving block: the tail ahead).
+
+A train refused a piece stops ``clearance_m`` short of it (clear of the junction before it:
+the fouling point), the walk looking that much further ahead.
 
 A train *holds* the track from its tail to its front plus ``horizon_m`` ahead (its braking
 distance: what it must be sure of), up to its limit; everything behind its tail is released
@@ -60,6 +67,12 @@ class TrainOnRoute:
     tail_m: float
     horizon_m: float
     standing: bool = False
+    route: str = ""  # trains on one route follow each other by the signalling scheme
+
+    def body(self) -> dict[str, float]:
+        """The edges under the train, each with how far along it the tail is (0: before it)."""
+        return {p.edge: max(self.tail_m - p.start_m, 0.0) for p in self.pieces
+                if p.end_m > self.tail_m and p.start_m < self.front_m}
 
 
 @dataclass(frozen=True, slots=True)
@@ -98,6 +111,8 @@ class Interlocking:
     """The rules above on one graph; :meth:`step` is the transition."""
 
     graph: TrackGraph
+    clearance_m: float = 0.0  # how far short of a refused piece a train stops
+    follow_tail: bool = True  # behind a train of another route: to its tail (moving block)
     runs: tuple[frozenset[str], ...] = field(init=False)
     _run_of: dict[str, int] = field(init=False, repr=False, compare=False)
 
@@ -113,8 +128,9 @@ class Interlocking:
         locks = self._released(state.locks, holds)
         grants: dict[str, Grant] = {}
         waiting: dict[int, set[str]] = {}  # run -> trains refused by its lock, in order
+        bodies = {t.train: (t.route, t.body()) for t in trains}
         for t in trains:
-            grants[t.train], holds[t.train] = self._walk(t, holds, locks, waiting)
+            grants[t.train], holds[t.train] = self._walk(t, holds, locks, waiting, bodies)
         _check_deadlock(trains, grants)
         return InterlockingState(holds, locks), grants
 
@@ -157,24 +173,32 @@ class Interlocking:
         return out
 
     def _walk(self, t: TrainOnRoute, holds: Mapping[str, Hold], locks: dict[int, Lock],
-              waiting: dict[int, set[str]]) -> tuple[Grant, Hold]:
+              waiting: dict[int, set[str]], bodies: Mapping[str, tuple[str, dict[str, float]]]
+              ) -> tuple[Grant, Hold]:
         """The train's limit, and its hold up to there or to its horizon; locks it takes are
         added to ``locks``, a run whose lock refuses it to ``waiting``."""
         own = holds[t.train]
         edges, movements = set(own.edges), set(own.movements)
         others = {k: h for k, h in holds.items() if k != t.train}
+        rivals = {k: b for k, (route, b) in bodies.items() if route != t.route}
         previous: RoutePiece | None = None
         for piece in t.pieces:
             if piece.end_m <= t.tail_m:
                 continue
-            if piece.start_m > t.front_m + t.horizon_m:
+            if piece.start_m > t.front_m + t.horizon_m + self.clearance_m:
                 break
+            followed = self._followed(t, piece, rivals)
+            if followed:
+                hold = Hold(frozenset(edges), frozenset(movements))
+                return Grant(self._behind_m(t, piece, followed), frozenset(followed),
+                             piece.section), hold
             if piece.edge not in own.edges:
-                stop = self._blocked(t.train, piece, previous, others, locks, waiting)
+                merging = {k for k in rivals if piece.edge in others[k].edges}
+                stop = self._blocked(t.train, piece, previous, others, locks, waiting, merging)
                 if stop is not None:
                     self._wait(t.train, piece, locks, waiting)
                     hold = Hold(frozenset(edges), frozenset(movements))
-                    return Grant(piece.start_m, stop, piece.section), hold
+                    return Grant(self._stop_m(t, piece), stop, piece.section), hold
             self._take_lock(t.train, t.pieces, piece, locks)
             if previous is not None:
                 movements.add(self.graph.movement(previous.edge, piece.edge))
@@ -182,13 +206,37 @@ class Interlocking:
             previous = piece
         return Grant(math.inf), Hold(frozenset(edges), frozenset(movements))
 
+    @staticmethod
+    def _followed(t: TrainOnRoute, piece: RoutePiece,
+                  rivals: Mapping[str, dict[str, float]]) -> dict[str, float]:
+        """Trains of other routes on ``piece``'s edge ahead of the front: their tails' route
+        positions on this train's route."""
+        tails = {k: piece.start_m + b[piece.edge] for k, b in rivals.items() if piece.edge in b}
+        return {k: pos for k, pos in tails.items() if pos > t.front_m - ON_PIECE_M}
+
+    def _behind_m(self, t: TrainOnRoute, piece: RoutePiece, followed: Mapping[str, float]
+                  ) -> float:
+        """Where a train stops behind trains of another route ahead on ``piece``: at the
+        last one's tail (moving block), or short of the piece if it is not on it yet."""
+        tail_m = min(followed.values())
+        if self.follow_tail or piece.start_m <= t.front_m:
+            return tail_m
+        return self._stop_m(t, piece)
+
+    def _stop_m(self, t: TrainOnRoute, piece: RoutePiece) -> float:
+        """Where a train refused ``piece`` stops: ``clearance_m`` short of it (clear of the
+        junction), unless its front is already past that point."""
+        clear_m = piece.start_m - self.clearance_m
+        return clear_m if clear_m > t.front_m + ON_PIECE_M else piece.start_m
+
     def _blocked(self, train: str, piece: RoutePiece, previous: RoutePiece | None,
                  others: Mapping[str, Hold], locks: Mapping[int, Lock],
-                 waiting: Mapping[int, set[str]]) -> frozenset[str] | None:
-        """The trains that forbid entering ``piece`` (None: free)."""
+                 waiting: Mapping[int, set[str]], merging: set[str]) -> frozenset[str] | None:
+        """The trains that forbid entering ``piece`` (None: free): ``merging`` trains of
+        other routes hold it already (first come, first served)."""
         section = self.graph.section_of(piece.edge)
         blocking = {k for k, h in others.items()
-                    if any(e in h.edges for e in section.edges if e != piece.edge)}
+                    if any(e in h.edges for e in section.edges if e != piece.edge)} | merging
         run = self._run_of.get(section.id)
         if run is not None and run in locks:
             lock = locks[run]

@@ -7,6 +7,7 @@ from __future__ import annotations
 
 from collections.abc import Mapping
 from dataclasses import dataclass
+from functools import partial
 from typing import Final
 
 import numpy as np
@@ -14,8 +15,10 @@ import numpy as np
 from capacity.braking.onboard import AuthorityModel, SbdSupervisionModel, ServiceBrakingModel
 from capacity.braking.reach import ReachTable
 from capacity.model.schemes import Separation
+from capacity.model.stock import RollingStock
 from capacity.model.track import TrackDatabase
 from capacity.model.track_graph import TrackGraph
+from capacity.ptc.driving import penalty_separation_m
 from capacity.run.spec import MAX_SPEED_FACTOR, RunSpec
 from traci_control import sumo_api
 from traci_control.adhesion_loop import AdhesionLoop
@@ -31,10 +34,13 @@ from traci_control.supervision import (
     Supervision,
 )
 
-#: An ETCS or PTC train's reach, as a multiple of its service braking reach (its own
-#: supervision brakes earlier: reaction, build-up, guaranteed rates).
-FOREIGN_REACH_SCALE: Final = 2.0
-_FOREIGN: Final = (Separation.ETCS, Separation.PTC)
+#: An ETCS train's reach, as a multiple of its service braking reach (its own supervision
+#: brakes earlier: reaction, build-up, guaranteed rates).
+ETCS_REACH_SCALE: Final = 2.0
+#: A PTC freight train's reach, as a multiple of its penalty stop + target offset on level
+#: track (grades up to 1 % lengthen it), plus the engineer's warning time of travel.
+PTC_REACH_SCALE: Final = 1.5
+PTC_REACH_POINTS: Final = 12
 
 
 @dataclass(frozen=True, slots=True)
@@ -93,10 +99,22 @@ def onboard_systems(spec: RunSpec, tracks: Mapping[str, TrackDatabase],
 def route_authority(spec: RunSpec, tracks: Mapping[str, TrackDatabase], graph: TrackGraph
                     ) -> RouteAuthority | None:
     """The run's interlocking, each train type holding its track as far ahead as its own
-    on-board model needs (ETCS and PTC trains, whose supervision is not an AuthorityModel:
-    ``FOREIGN_REACH_SCALE`` times their service braking reach)."""
+    on-board system needs (docs/models/interlocking.md, "How far ahead")."""
     top_mps = spec.mas_mps * MAX_SPEED_FACTOR
-    scale = FOREIGN_REACH_SCALE if spec.scheme.kind.separation in _FOREIGN else 1.0
-    reaches = [ReachTable.of(a, top_mps, scale) for a in make_authorities(spec)]
-    return RouteAuthority.of(graph, tracks, reaches, [s.max_accel_mps2 for s in spec.mix],
-                             top_mps, spec.step_length_s)
+    return RouteAuthority.of(graph, tracks, _reaches(spec, top_mps),
+                             [s.max_accel_mps2 for s in spec.mix], top_mps, spec.step_length_s,
+                             spec.scheme.kind.moving_block)
+
+
+def _reaches(spec: RunSpec, top_mps: float) -> list[ReachTable]:
+    """Each type's reach: its on-board model's; an ETCS train ``ETCS_REACH_SCALE`` times its
+    service curve's; a PTC freight train from its penalty stop (``PTC_REACH_SCALE``)."""
+    if (ptc := spec.ptc) is not None:
+        return [ReachTable.of_distances(partial(_ptc_reach_m, stock, ptc.rules.warning_s),
+                                        top_mps, PTC_REACH_POINTS) for stock in spec.mix]
+    scale = ETCS_REACH_SCALE if spec.scheme.kind.separation is Separation.ETCS else 1.0
+    return [ReachTable.of(a, top_mps, scale) for a in make_authorities(spec)]
+
+
+def _ptc_reach_m(stock: RollingStock, warning_s: float, speed_mps: float) -> float:
+    return PTC_REACH_SCALE * penalty_separation_m(stock, speed_mps) + speed_mps * warning_s

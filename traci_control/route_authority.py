@@ -22,6 +22,7 @@ naming the trains and sections: its headway fails.
 
 from __future__ import annotations
 
+import math
 from bisect import bisect_right
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
@@ -41,6 +42,9 @@ from traci_control.interlocking import (
 )
 
 HOLD_MARGIN_M: Final = 10.0
+#: A train refused the track beyond a junction stops this far short of it, clear of the
+#: other tracks (the fouling point; the generator's turnouts are 50 m long).
+FOULING_CLEARANCE_M: Final = 50.0
 STANDING_MPS: Final = 0.01  # below this a train counts as standing (traci_control.trains)
 _ROUTE_POSITION_TOL_M: Final = 1e-3
 
@@ -74,9 +78,10 @@ class RouteAuthority:
     @classmethod
     def of(cls, graph: TrackGraph, tracks: Mapping[str, TrackDatabase],
            reaches: Sequence[ReachTable], accel_mps2: Sequence[float], top_mps: float,
-           dt_s: float) -> RouteAuthority | None:
-        """The run's route authority; None where the graph has nothing to interlock."""
-        interlocking = Interlocking(graph)
+           dt_s: float, moving_block: bool = True) -> RouteAuthority | None:
+        """The run's route authority; None where the graph has nothing to interlock.
+        ``moving_block``: a train follows another route's train to its tail, not its block."""
+        interlocking = Interlocking(graph, FOULING_CLEARANCE_M, moving_block)
         if not (interlocking.runs or graph.conflicts):
             return None
         pieces = {d: graph.route(t.edges) for d, t in tracks.items()}
@@ -115,13 +120,20 @@ class RouteAuthority:
 
     def _on_route(self, trains: Sequence[RoutedTrain]) -> list[TrainOnRoute]:
         return [TrainOnRoute(t.vehicle_id, self.pieces[t.direction], t.front_m, t.tail_m,
-                             self._horizon_m(t), t.speed_mps < STANDING_MPS)
+                             self._horizon_m(t), t.speed_mps < STANDING_MPS, t.direction)
                 for t in sorted(trains, key=lambda t: t.order)]
 
     def _horizon_m(self, t: RoutedTrain) -> float:
+        """How far ahead the train must hold its track; never short of last step's limit,
+        so a limit once given stands until the track beyond it is granted (an MA does not
+        come back once it has been given, whatever the train's speed)."""
         reach = self.reaches[t.train_type]
         ahead_mps = min(self.top_mps, t.speed_mps + 2.0 * self.accel_mps2[t.train_type] * self.dt_s)
-        return reach.reach_m(ahead_mps) + 2.0 * self.top_mps * self.dt_s + HOLD_MARGIN_M
+        horizon_m = reach.reach_m(ahead_mps) + 2.0 * self.top_mps * self.dt_s + HOLD_MARGIN_M
+        previous = self.grants.get(t.vehicle_id)
+        if previous is not None and previous.limit_m < math.inf:
+            horizon_m = max(horizon_m, previous.limit_m - t.front_m + HOLD_MARGIN_M)
+        return horizon_m
 
 
 def _check_positions(direction: str, pieces: Sequence[RoutePiece], track: TrackDatabase) -> None:

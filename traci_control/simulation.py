@@ -51,10 +51,10 @@ class Departure:
 
 
 def timetable(spec: RunSpec) -> list[Departure]:
-    """The departures: the given timetable, or every ``headway_s`` in each direction, every
-    direction after the first shifted by ``offset_s`` (capacity.run.spec.Timetable)."""
+    """The departures: the given timetable, or every ``headway_s`` in each direction, each
+    shifted by its offset and phase (capacity.run.spec.Timetable.shift_s)."""
     t, n_types = spec.timetable, len(spec.mix)
-    shift_s = {d: (0.0 if i == 0 else t.offset_s) for i, d in enumerate(t.directions)}
+    shift_s = {d: t.shift_s(d) for d in t.directions}
     if t.departures:
         count: dict[str, int] = {}
         given = []

@@ -81,6 +81,7 @@ def _network(path: Path, study: Study, plan: SchemePlan, index: int) -> BuiltNet
             if plan.signal_positions_m is not None:
                 key = f"schemes[{index}].signal_positions_m"
         raise StudyError(str(path), key, str(exc)) from None
+    _check_routes(path, study, net)
     _check_train_fits(path, study, net)
     if not plan.kind.moving_block and study.network.folder is not None:
         for direction in study.timetable.directions:
@@ -88,6 +89,15 @@ def _network(path: Path, study: Study, plan: SchemePlan, index: int) -> BuiltNet
                 raise StudyError(str(path), f"schemes[{index}]", "fixed block needs rail "
                                  f"signals; the user network has none on {direction}")
     return net
+
+
+def _check_routes(path: Path, study: Study, net: BuiltNetwork) -> None:
+    """Every direction of the timetable is a route of the network."""
+    for direction in study.timetable.directions:
+        if direction not in net.routes:
+            raise StudyError(str(path), "timetable.directions",
+                             f"{direction!r} is not a route of the network: it has "
+                             f"{', '.join(sorted(net.routes))}")
 
 
 def _check_train_fits(path: Path, study: Study, net: BuiltNetwork) -> None:

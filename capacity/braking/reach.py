@@ -21,8 +21,10 @@ True
 
 from __future__ import annotations
 
+import itertools
 import math
 from bisect import bisect_left
+from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Final
 
@@ -61,6 +63,14 @@ class ReachTable:
             raise ValueError(f"need top_mps > 0 and scale >= 1, got {top_mps}, {scale}")
         speeds = tuple(top_mps * k / (GRID_POINTS - 1) for k in range(GRID_POINTS))
         return cls(speeds, tuple(scale * model_reach_m(model, v) for v in speeds))
+
+    @classmethod
+    def of_distances(cls, distance_m: Callable[[float], float], top_mps: float,
+                     points: int = GRID_POINTS) -> ReachTable:
+        """Tabulate a stopping distance given as a function of speed (non-decreasing)."""
+        speeds = tuple(top_mps * k / (points - 1) for k in range(points))
+        reaches = tuple(itertools.accumulate((distance_m(v) for v in speeds), max))
+        return cls(speeds, reaches)
 
     def reach_m(self, speed_mps: float) -> float:
         """The reach at ``speed_mps`` (the grid entry at or above it; the top one beyond)."""

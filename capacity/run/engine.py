@@ -328,7 +328,8 @@ def _result(task: _Task) -> SchemeResult:
     return SchemeResult(task.plan, separation_m(study, task.plan), task.unimpeded_s or {},
                         probes, min_headway_s, status, analytic_tph(study, task.plan),
                         task.safety, None if task.given or task.dead else scan,
-                        _bottleneck(task, probes, min_headway_s))
+                        _bottleneck(task, probes, min_headway_s),
+                        len(study.timetable.directions))
 
 
 def _bottleneck(task: _Task, probes: Sequence[Probe], min_headway_s: float) -> str:

@@ -47,6 +47,7 @@ from capacity.study.schemes import (
     scheme_label,
 )
 from capacity.study.stock import stock_from_config
+from networks.branch_rules import branch_of
 from networks.build import BuiltNetwork, build_network, default_corridor
 from networks.lrt import CorridorSpec
 from networks.track_graph import track_graph
@@ -94,6 +95,7 @@ def corridor_of(study: Study) -> CorridorSpec:
         station_positions_m=positions,
         station_dwell_s=n.station_dwell_s,
         single_track_m=n.single_track_m,
+        branch=branch_of(n.branch_junction_m, n.branch_station_positions_m, n.branch_junction),
     )
 
 
@@ -213,6 +215,7 @@ def timetable_of(study: Study, headway_s: float | None = None) -> Timetable:
         directions=t.directions,
         stop_at_stations=t.stop_at_stations,
         departures=_departures(study),
+        phases=tuple((d, t.phases[d]) for d in t.directions if d in t.phases),
     )
 
 

@@ -64,9 +64,10 @@ class Timetable:
     """The trains of a run: every ``headway_s`` in each direction, or the given departures.
 
     ``offset_s`` shifts every direction after the first of ``directions``: its train k departs
-    at k * headway_s + offset_s (docs/models/headway-search.md).  It is left out of the repr
-    while it is 0, so the run keys (capacity.run.store.run_key hashes the repr) of the runs
-    without an offset stay what they were before the offset existed.
+    at k * headway_s + offset_s (docs/models/headway-search.md); ``phases`` shift a direction
+    by a fraction of the headway more (a service pattern).  Both are left out of the repr while
+    0 / empty, so the run keys (capacity.run.store.run_key hashes the repr) of the runs without
+    them stay what they were before they existed.
     """
 
     headway_s: float
@@ -77,13 +78,22 @@ class Timetable:
     # a given timetable: (departure s, direction, train type index), the headway unused
     departures: tuple[tuple[float, str, int], ...] = ()
     offset_s: float = 0.0
+    # (direction, fraction of the headway) its departures are shifted by (the pattern)
+    phases: tuple[tuple[str, float], ...] = ()
 
     def __post_init__(self) -> None:
         if not self.offset_s >= 0.0:  # also refuses NaN
             raise ValueError(f"offset_s must be >= 0, not {self.offset_s}")
 
+    def shift_s(self, direction: str) -> float:
+        """How far after k * headway_s train k of ``direction`` departs."""
+        offset_s = 0.0 if direction == self.directions[0] else self.offset_s
+        return offset_s + dict(self.phases).get(direction, 0.0) * self.headway_s
+
     def __repr__(self) -> str:
-        shown = [f for f in fields(self) if f.name != "offset_s" or self.offset_s != 0.0]
+        hidden = {"offset_s"} if self.offset_s == 0.0 else set()
+        hidden |= set() if self.phases else {"phases"}
+        shown = [f for f in fields(self) if f.name not in hidden]
         return (f"{type(self).__qualname__}("
                 + ", ".join(f"{f.name}={getattr(self, f.name)!r}" for f in shown) + ")")
 

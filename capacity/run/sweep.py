@@ -56,6 +56,7 @@ class SchemeResult:
     # the track section trains were held before longest at the minimum headway
     # (capacity.run.records.RunRecords.bottleneck; "" without a passing headway)
     bottleneck: str = ""
+    routes: int = 1  # the routes (directions, services) that each run a train every headway
 
     @property
     def tph(self) -> float:

@@ -21,9 +21,9 @@ from capacity.model.schemes import (
 from capacity.run.sweep import SchemeResult
 
 SUMMARY_COLUMNS = ("scheme", "kind", "aspects", "separation_m", "separation_ft",
-                   "unimpeded_run_time_s", "min_headway_s", "tph", "tph_analytic", "status",
-                   "bottleneck", "approaches", "overruns", "min_margin_m", "brake_limited_steps",
-                   *INTERVENTION_KEYS)
+                   "unimpeded_run_time_s", "min_headway_s", "tph", "tph_all_routes",
+                   "trains_per_day", "tph_analytic", "status", "bottleneck", "approaches",
+                   "overruns", "min_margin_m", "brake_limited_steps", *INTERVENTION_KEYS)
 #: the summary's columns of a scan search (capacity.analysis.scan), after SUMMARY_COLUMNS
 SCAN_COLUMNS = ("search", "search_rule", "scan_offsets", "best_offset_s", "best_offset_frac",
                 "stable_from_s", "isolated_min_headway_s", "pass_fail_pattern")
@@ -42,6 +42,8 @@ def summary_frame(results: Sequence[SchemeResult]) -> pd.DataFrame:
         "unimpeded_run_time_s": max(r.unimpeded_s.values(), default=math.nan),
         "min_headway_s": r.min_headway_s,
         "tph": r.tph,
+        "tph_all_routes": r.tph * r.routes,
+        "trains_per_day": 24.0 * r.tph * r.routes,
         "tph_analytic": r.tph_analytic,
         "status": r.status,
         "bottleneck": r.bottleneck,

@@ -74,6 +74,11 @@ class NetworkConfig(StrictModel):
     station_dwell_s: tuple[NonNegativeSeconds, ...] | None = None  # per station, geographic
     # single-track intervals [start_m, end_m]; the gaps between are passing loops (networks.lrt)
     single_track_m: tuple[tuple[NonNegativeMetres, PositiveMetres], ...] = ()
+    # a branch joining the trunk (networks.branch): the junction's chainage, the branch's
+    # stations from the junction along it, "flat" (default) or "flyover"
+    branch_junction_m: NonNegativeMetres | None = None
+    branch_station_positions_m: tuple[PositiveMetres, ...] = ()
+    branch_junction: Literal["flat", "flyover"] | None = None
 
     @model_validator(mode="after")
     def _user_folder(self) -> NetworkConfig:
@@ -82,11 +87,15 @@ class NetworkConfig(StrictModel):
         return self
 
 
+#: A route (direction) of the network the trains run, as the network names it.
+RouteName = Annotated[str, Field(pattern=r"^[A-Za-z0-9_-]+$", max_length=64)]
+
+
 class DepartureConfig(StrictModel):
     """One train of a given timetable: when it leaves its first station, which way, which train."""
 
     time_s: NonNegativeSeconds
-    direction: Literal["up", "down"]
+    direction: RouteName
     train: str = "rolling_stock"  # as in mix: "rolling_stock", a [stocks] key or a library name
 
 
@@ -96,7 +105,12 @@ class TimetableConfig(StrictModel):
     headway_s: PositiveSeconds = 180.0
     trains_per_direction: Annotated[int, Field(ge=1)] = 8
     dwell_s: NonNegativeSeconds = 30.0
-    directions: tuple[Literal["up", "down"], ...] = ("up", "down")
+    # the routes trains run (up, down; with a branch also branch_up, branch_down; a user
+    # network: its line.toml's directions), each a service every headway
+    directions: Annotated[tuple[RouteName, ...], Field(min_length=1)] = ("up", "down")
+    # a service's departures shifted by this fraction of the headway (the pattern)
+    phases: dict[RouteName, Annotated[float, Field(ge=0.0, lt=1.0)]] = Field(
+        default_factory=dict)
     stop_at_stations: bool = True
     # train mix: the k-th train of a direction is mix[k % len(mix)]; an entry is
     # "rolling_stock" (the study's train), a key of [stocks], or a library train's name
@@ -112,6 +126,11 @@ class TimetableConfig(StrictModel):
             if d.direction not in self.directions:
                 raise ValueError(f"departures[{i}]: direction {d.direction!r} is not one of "
                                  f"directions {list(self.directions)}")
+        if len(set(self.directions)) != len(self.directions):
+            raise ValueError(f"directions: each route once, not {list(self.directions)}")
+        if unknown := sorted(set(self.phases) - set(self.directions)):
+            raise ValueError(f"phases: {unknown} are not among directions "
+                             f"{list(self.directions)}")
         return self
 
 
