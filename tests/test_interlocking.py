@@ -260,3 +260,14 @@ def test_trains_of_one_service_are_left_to_the_signalling_scheme() -> None:
     _, grants = lock.step(InterlockingState(), [_on("B", ("x", "z"), 1350.0, "trunk"),
                                                _on("A", ("x", "z"), 1100.0, "trunk")])
     assert grants["A"].limit_m == float("inf")
+
+
+def test_a_train_following_another_service_claims_the_track_behind_it() -> None:
+    """A (from x) follows B (from y) onto z; C, from y after both, may not merge in between:
+    A's walk claimed z though it stops at B's tail."""
+    lock = Interlocking(MERGE, clearance_m=50.0)
+    _, grants = lock.step(InterlockingState(), [
+        _on("B", ("y", "z"), 1350.0, "branch"), _on("A", ("x", "z"), 900.0, "trunk"),
+        _on("C", ("y", "z"), 800.0, "branch2")])
+    assert grants["A"].limit_m == 1250.0
+    assert grants["C"].limit_m == 950.0 and "A" in grants["C"].waits_for

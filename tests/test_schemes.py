@@ -270,3 +270,15 @@ def test_moving_block_rejects_negative_margin() -> None:
     with pytest.raises(ValueError, match="margin_m"):
         MovingBlock(-0.1)
 
+
+
+def test_the_overlap_beyond_a_signal_must_be_free_too() -> None:
+    """The leader's tail 10 m past the signal at 200 m: without an overlap the follower may run
+    up to that signal; with a 20 m overlap the signal's overlap is not free yet, so it stops at
+    the one before (100 m); once the tail is 20 m past, it may run up to 200 m again."""
+    fronts, follower = np.array([400.0, 50.0]), 50.0
+    for overlap_m, tail_m, ma_m in ((0.0, 210.0, 200.0), (20.0, 210.0, 100.0),
+                                    (20.0, 220.5, 200.0)):
+        scheme = FixedBlock((0.0, 100.0, 200.0, 300.0, 1000.0), aspects=4, overlap_m=overlap_m)
+        ma = scheme.authorities_m(fronts, np.array([tail_m, follower - 10.0]))
+        assert ma[1] == ma_m

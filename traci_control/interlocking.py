@@ -188,12 +188,9 @@ class Interlocking:
             if piece.start_m > t.front_m + t.horizon_m + self.clearance_m:
                 break
             followed = self._followed(t, piece, rivals)
-            if followed:
-                hold = Hold(frozenset(edges), frozenset(movements))
-                return Grant(self._behind_m(t, piece, followed), frozenset(followed),
-                             piece.section), hold
             if piece.edge not in own.edges:
-                merging = {k for k in rivals if piece.edge in others[k].edges}
+                merging = {k for k, body in rivals.items()
+                           if piece.edge in others[k].edges and piece.edge not in body}
                 stop = self._blocked(t.train, piece, previous, others, locks, waiting, merging)
                 if stop is not None:
                     self._wait(t.train, piece, locks, waiting)
@@ -203,6 +200,10 @@ class Interlocking:
             if previous is not None:
                 movements.add(self.graph.movement(previous.edge, piece.edge))
             edges.add(piece.edge)
+            if followed:  # the piece is this train's next (no one merges in), behind them
+                hold = Hold(frozenset(edges), frozenset(movements))
+                return Grant(self._behind_m(t, piece, followed), frozenset(followed),
+                             piece.section), hold
             previous = piece
         return Grant(math.inf), Hold(frozenset(edges), frozenset(movements))
 

@@ -56,13 +56,19 @@ class MovingBlock:
 
 @dataclass(frozen=True, slots=True)
 class FixedBlock:
+    """``overlap_m``: a train's tail must be that far beyond a signal before the signal may
+    be approached (the overlap behind it must be free too): its occupancy reaches back so far."""
+
     boundaries_m: tuple[float, ...]
     aspects: int = 3
+    overlap_m: float = 0.0
     _edges: FloatArray = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
         if self.aspects not in (2, 3, 4):
             raise ValueError(f"aspects must be 2, 3 or 4, got {self.aspects}")
+        if not self.overlap_m >= 0.0:
+            raise ValueError(f"overlap_m must be >= 0, got {self.overlap_m}")
         b = np.asarray(self.boundaries_m, dtype=float)
         if len(b) < 2 or np.any(np.diff(b) <= 0):
             raise ValueError("boundaries_m needs >= 2 strictly increasing positions")
@@ -89,6 +95,7 @@ class FixedBlock:
         return occ
 
     def authorities_m(self, fronts_m: FloatArray, tails_m: FloatArray) -> FloatArray:
+        tails_m = tails_m - self.overlap_m
         occ = self.occupied(fronts_m, tails_m)
         # the sentinel past the last block stands for "nothing occupied ahead"
         occupied_idx = np.append(np.flatnonzero(occ), len(self._edges))

@@ -78,7 +78,7 @@ def make_scheme(plan: SchemePlan, track: TrackDatabase) -> SignallingScheme:
         return MovingBlock(plan.margin_m)
     if not track.signal_positions_m:
         raise ValueError(f"{plan.label}: the network of direction {track.direction} has no signals")
-    return FixedBlock((*track.signal_positions_m, track.length_m), plan.aspects)
+    return FixedBlock((*track.signal_positions_m, track.length_m), plan.aspects, plan.overlap_m)
 
 
 @contextmanager

@@ -137,6 +137,7 @@ def scheme_plan(
         aspects=config.aspects,
         block_length_m=block_m,
         signal_positions_m=config.signal_positions_m,
+        overlap_m=config.overlap_m,
     )
 
 

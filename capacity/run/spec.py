@@ -42,6 +42,13 @@ class SchemePlan:
     map_rules: MapRules | None = None  # moving-block-adhesion
     rain_start_s: float | None = None  # moving-block-adhesion: overrides the study's rain
     target_probability: float | None = None
+    overlap_m: float = 0.0  # fixed block: the track beyond a signal that must be free too
+
+    def __repr__(self) -> str:
+        """The dataclass repr, without ``overlap_m`` while it is 0 (run keys hash the repr:
+        the plans without an overlap keep theirs)."""
+        shown = [f.name for f in fields(self) if f.name != "overlap_m" or self.overlap_m]
+        return f"{type(self).__qualname__}({', '.join(f'{n}={getattr(self, n)!r}' for n in shown)})"
 
 
 @dataclass(frozen=True, slots=True)

@@ -19,6 +19,7 @@ class FixedBlockConfig(StrictModel):
     aspects: Literal[2, 3, 4] = 3
     block_length_m: PositiveMetres | None = None
     signal_positions_m: tuple[NonNegativeMetres, ...] | None = None
+    overlap_m: NonNegativeMetres = 0.0  # beyond a signal, free too before it may be approached
 
     @field_validator("signal_positions_m")
     @classmethod
