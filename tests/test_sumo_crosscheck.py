@@ -12,8 +12,8 @@ pytestmark = pytest.mark.integration
 
 #: Issue 12 item 8's acceptance target: ours within 5 % of SUMO's minimum headway.
 TARGET_REL = 0.05
-#: Ours' lone train runs 1 s longer from its insertion and about 2 s longer per stop (its stop
-#: approach is more cautious than SUMO's: docs/benchmarks.md); 1.3 % on the double track here.
+#: Ours' lone train runs 1 s longer from its insertion and 2-3 s longer per stop (its stop
+#: approach is more cautious than SUMO's: docs/benchmarks.md); 1.3 % on the bench's double track.
 LONE_RUN_REL = 0.02
 #: benchmarks.sumo_crosscheck.Layout's arguments, by case
 LAYOUTS: dict[str, dict[str, Any]] = {

@@ -32,8 +32,8 @@ from networks.build import sumo_version
 DOUBLE_TRACK = {"n_stations": 5, "station_spacing_m": 2000.0, "exit_track_m": 1500.0}
 BISECTION = {"coarse_headways_s": [60.0, 90.0, 120.0, 180.0, 240.0], "resolution_s": 1.0}
 #: 10 km, 5 stations 2.5 km apart; single track between them, a 600 m passing loop around
-#: each of stations 2, 3 and 4 (the end stations are double track).  Symmetric, so the lone
-#: trains of the two directions, leaving together, meet in the middle loop without waiting.
+#: each of stations 2, 3 and 4 (the end stations are double track).  Symmetric: the lone
+#: trains of the two directions take the same time.
 LOOPS_3 = {"n_stations": 5, "station_spacing_m": 2500.0, "exit_track_m": 1500.0,
            "single_track_m": [[300.0, 2200.0], [2800.0, 4700.0], [5300.0, 7200.0],
                               [7800.0, 9700.0]]}

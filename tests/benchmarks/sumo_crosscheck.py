@@ -4,11 +4,11 @@ Shared by ``bench_sumo_crosscheck.py`` and ``tests/test_sumo_crosscheck.py``
 (docs/benchmarks.md, "Cross-check against plain SUMO").
 
 Both sides go through the tool's own sweep engine (capacity.run.engine) on the same study: the
-same unimpeded runs (one train per direction), the same bisection or scan
-(capacity.analysis.headway, capacity.analysis.scan) and the same verdict
-(capacity.analysis.headway.judge: a headway passes when no train's run time exceeds its
-direction's unimpeded one by more than ``[sweep] tolerance``).  Only the ``Simulate`` the
-engine's executor calls differs:
+same unimpeded runs (one train per direction, one direction at a time where they share
+track), the same bisection or scan (capacity.analysis.headway, capacity.analysis.scan) and
+the same verdict (capacity.analysis.headway.judge: a headway passes when no train's run time
+exceeds its direction's unimpeded one by more than ``[sweep] tolerance``).  Only the
+``Simulate`` the engine's executor calls differs:
 
 - **ours**: ``traci_control.worker.simulate``, our controller, fixed block with 2 aspects on
   the network's signals;
