@@ -10,8 +10,9 @@ departure, then id: first come, first served) with the track it must hold ahead 
 where ``reach`` is the distance its own on-board model needs to a limit at that speed
 (capacity.braking.reach): whatever the interlocking refuses beyond its horizon, the train can
 stop for with its own curve, even after accelerating for a step.  The train's MA is the lower of
-the signalling scheme's (following on the same track) and the interlocking's limit (opposing
-trains, direction locks on single track, conflicting movements at junctions).
+the signalling scheme's (following on the same route) and the interlocking's limit (opposing
+trains, direction locks on single track, conflicting movements at junctions, another route's
+train ahead).
 
 A network without shared track or conflicting movements (the generated double-track line) has
 nothing to interlock: :meth:`RouteAuthority.of` returns None and the controller runs as before.
@@ -40,12 +41,12 @@ from traci_control.interlocking import (
     TrainOnRoute,
     wait_cycle,
 )
+from traci_control.trains import STANDSTILL_MPS
 
 HOLD_MARGIN_M: Final = 10.0
 #: A train refused the track beyond a junction stops this far short of it, clear of the
 #: other tracks (the fouling point; the generator's turnouts are 50 m long).
 FOULING_CLEARANCE_M: Final = 50.0
-STANDING_MPS: Final = 0.01  # below this a train counts as standing (traci_control.trains)
 _ROUTE_POSITION_TOL_M: Final = 1e-3
 
 
@@ -120,7 +121,7 @@ class RouteAuthority:
 
     def _on_route(self, trains: Sequence[RoutedTrain]) -> list[TrainOnRoute]:
         return [TrainOnRoute(t.vehicle_id, self.pieces[t.direction], t.front_m, t.tail_m,
-                             self._horizon_m(t), t.speed_mps < STANDING_MPS, t.direction)
+                             self._horizon_m(t), t.speed_mps < STANDSTILL_MPS, t.direction)
                 for t in sorted(trains, key=lambda t: t.order)]
 
     def _horizon_m(self, t: RoutedTrain) -> float:
