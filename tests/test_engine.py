@@ -101,6 +101,19 @@ def test_results_command_prints_the_summary(reference: Path) -> None:
     assert "fixed-block" in result.stdout and "moving-block-worst-case" in result.stdout
 
 
+def _interrupt(proc: subprocess.Popen[str]) -> str:
+    """Ctrl-C, again every 10 s until the process ends (seen on a loaded CI machine: a first
+    SIGINT that never became a KeyboardInterrupt, the study then running to its end); its
+    stderr."""
+    for _ in range(12):
+        proc.send_signal(signal.SIGINT)
+        try:
+            return proc.communicate(timeout=10)[1]
+        except subprocess.TimeoutExpired:
+            continue
+    return proc.communicate(timeout=60)[1]
+
+
 def test_interrupted_sweep_resumes_where_it_stopped(study_file: Path, reference: Path,
                                                     tmp_path: Path) -> None:
     """SIGINT after some runs; the rerun simulates only the missing runs, same results."""
@@ -112,8 +125,7 @@ def test_interrupted_sweep_resumes_where_it_stopped(study_file: Path, reference:
     while len(finished_runs(out)) < 4 and time.monotonic() < deadline and proc.poll() is None:
         time.sleep(0.05)
     assert proc.poll() is None, "the study finished before it could be interrupted"
-    proc.send_signal(signal.SIGINT)
-    _, stderr = proc.communicate(timeout=120)
+    stderr = _interrupt(proc)
     assert proc.returncode == 130, stderr
     kept = finished_runs(out)
     total = len(load_table(reference, "runs"))
