@@ -52,6 +52,17 @@ class ControlRules:
 
 
 @dataclass(frozen=True, slots=True)
+class Entering:
+    """A train being put on the track at its first stop (SUMO inserts it during the step)."""
+
+    vehicle_id: str
+    direction: str
+    scheduled_depart_s: float
+    length_m: float
+    train_type: int = 0
+
+
+@dataclass(frozen=True, slots=True)
 class TrainTypes:
     """Per train type of the mix: service rate (the driver's curves), emergency rate (the
     brakes' capability)."""
@@ -114,11 +125,6 @@ class Controller:
         self.finished.append(train)
 
     @property
-    def interlocked(self) -> bool:
-        """Whether the interlocking limits the trains (shared track or conflicts)."""
-        return self._routes is not None
-
-    @property
     def active(self) -> int:
         return len(self._trains)
 
@@ -127,9 +133,10 @@ class Controller:
         return self._trains[vehicle_id]
 
     def admits(self, vehicle_id: str, direction: str, scheduled_depart_s: float,
-               length_m: float, train_type: int) -> bool:
+               length_m: float, train_type: int, entering: Sequence[Entering] = ()) -> bool:
         """Whether the starter signal lets a train be put on the track at its first station
-        now: its MA (scheme and interlocking) must lie ahead of its front there."""
+        now: its MA (scheme and interlocking) must lie ahead of its front there.  ``entering``:
+        the trains of other directions already put on the track this step."""
         front_m = self._tracks[direction].stations[0].stop_pos_m
         trains = [t for t in self._trains.values() if t.direction == direction]
         fronts = np.array([*(t.front_m for t in trains), front_m])
@@ -140,11 +147,18 @@ class Controller:
             return False
         if self._routes is None:
             return True
-        candidate = RoutedTrain(vehicle_id, direction, train_type,
-                                (scheduled_depart_s, vehicle_id), front_m, front_m - length_m,
-                                0.0)
-        return self._routes.admits(candidate, [_routed(t, t.front_m, t.speed_mps)
-                                               for t in self._trains.values()])
+        return self._routes.admits(
+            self._standing(Entering(vehicle_id, direction, scheduled_depart_s, length_m,
+                                    train_type)),
+            [_routed(t, t.front_m, t.speed_mps) for t in self._trains.values()],
+            [self._standing(e) for e in entering])
+
+    def _standing(self, e: Entering) -> RoutedTrain:
+        """A train standing at its first stop, as the interlocking sees it."""
+        front_m = self._tracks[e.direction].stations[0].stop_pos_m
+        return RoutedTrain(e.vehicle_id, e.direction, e.train_type,
+                           (e.scheduled_depart_s, e.vehicle_id), front_m, front_m - e.length_m,
+                           0.0)
 
     def step(self, time_s: float) -> None:
         observed = self._port.observe()

@@ -105,17 +105,23 @@ class RouteAuthority:
         if cycle:
             raise OperationalFailure(str(Deadlock(cycle, sorted({held[k][1] for k in cycle}))))
 
-    def admits(self, candidate: RoutedTrain, trains: Sequence[RoutedTrain]) -> bool:
+    def admits(self, candidate: RoutedTrain, trains: Sequence[RoutedTrain],
+               entering: Sequence[RoutedTrain] = ()) -> bool:
         """Whether a train may be put on the track at its position now (the state is kept):
         nothing another train holds or a lock the other way covers is under it, and its walk
-        ahead is not refused before its front."""
+        ahead is not refused before its front.  ``entering``: trains put on the track this
+        step, not in ``trains`` yet (they count as standing at their first stops)."""
         try:
-            _, grants = self.interlocking.step(self.state, self._on_route([*trains, candidate]))
+            state = self.state
+            if entering:
+                state, _ = self.interlocking.step(state, self._on_route([*trains, *entering]))
+            _, grants = self.interlocking.step(
+                self.state, self._on_route([*trains, *entering, candidate]))
         except Deadlock:
             return False
         under = [p for p in self.pieces[candidate.direction]
                  if p.end_m > candidate.tail_m and p.start_m < candidate.front_m]
-        if self.interlocking.refuses(self.state, candidate.vehicle_id, under):
+        if self.interlocking.refuses(state, candidate.vehicle_id, under):
             return False
         return grants[candidate.vehicle_id].limit_m > candidate.front_m
 

@@ -30,7 +30,7 @@ from networks.build import BuiltNetwork
 from networks.track_graph import track_graph
 from networks.trackdb import track_database
 from traci_control import sumo_api
-from traci_control.controller import Controller, ControlRules, TrainTypes
+from traci_control.controller import Controller, ControlRules, Entering, TrainTypes
 from traci_control.onboard_systems import OnboardSystems, onboard_systems, route_authority
 from traci_control.route_authority import RouteAuthority, RouteSections
 from traci_control.routes import type_id_of, write_route_file
@@ -206,21 +206,28 @@ class Simulation:
     def _insert_due(self, now_s: float) -> None:
         """Put every due train on the track whose starter signal clears: the first due one
         of each direction, once its predecessor is in and its MA lies ahead of it (a train
-        held at the starter keeps its scheduled departure: the wait is delay).  Where the
-        interlocking works, one train at a time: it sees a train only once SUMO has it in."""
+        held at the starter keeps its scheduled departure: the wait is delay).  The trains
+        SUMO has not put in yet count as standing at their first stops."""
         blocked: set[str] = {d.direction for d in self._waiting.values()}
         for dep in [d for d in self._pending if d.time_s <= now_s + 1e-9]:
-            if dep.direction in blocked or (self.controller.interlocked and self._waiting):
+            if dep.direction in blocked:
                 continue
             blocked.add(dep.direction)
+            entering = [self._entering(d) for d in self._waiting.values()]
             if not self.controller.admits(dep.vehicle_id, dep.direction, dep.time_s,
-                                          self._lengths_m[dep.train_type], dep.train_type):
+                                          self._lengths_m[dep.train_type], dep.train_type,
+                                          entering):
                 self.controller.held_at_starter(dep.direction)
                 continue
             self._pending.remove(dep)
             sumo_api.add_train(dep.vehicle_id, dep.direction, type_id_of(dep.train_type),
                                insertion_offset_m(self._tracks[dep.direction]))
             self._waiting[dep.vehicle_id] = dep
+
+
+    def _entering(self, dep: Departure) -> Entering:
+        return Entering(dep.vehicle_id, dep.direction, dep.time_s,
+                        self._lengths_m[dep.train_type], dep.train_type)
 
 
 def _controller(
