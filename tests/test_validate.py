@@ -129,6 +129,12 @@ CASES = [
          "sweep.seeds", ("distinct",)),
     Case("negative seed", '[sweep]\nseeds = [-1]\n' + ONE_SCHEME,
          "sweep.seeds[0]", ("greater than or equal to 0",)),
+    Case("a route the network does not have", '[timetable]\ndirections = ["up", "sideways"]\n'
+         + ONE_SCHEME, "timetable.directions", ("'sideways' is not a route", "down, up")),
+    Case("a phase of a whole headway", '[timetable]\nphases = { down = 1.0 }\n' + ONE_SCHEME,
+         "timetable.phases.down", ("less than 1",)),
+    Case("a phase of a route not run", '[timetable]\ndirections = ["up"]\n'
+         'phases = { down = 0.5 }\n' + ONE_SCHEME, "timetable", ("['down']",)),
 ]
 
 
