@@ -67,7 +67,7 @@ from networks.branch_rules import (
     trunk_zone_m,
 )
 from networks.corridor import STARTER_SIGNAL_OFFSET_M, CorridorSpec
-from networks.geometry import CHAINAGE_TOL_M, Alignment
+from networks.geometry import CHAINAGE_TOL_M, Alignment, distinct_chainages_m
 from networks.plain import PlainEdge, PlainNode
 
 __all__ = ["BRANCH_ROUTES", "BranchSpec", "branch_layout", "trunk_cuts_m", "trunk_signals_m"]
@@ -87,15 +87,6 @@ def _has_signals(spec: CorridorSpec) -> bool:
     return spec.block_length_m is not None or spec.signal_offsets_m is not None
 
 
-def _distinct(chainages_m: Sequence[float]) -> list[float]:
-    """Sorted, one of each group within the chainage tolerance."""
-    kept: list[float] = []
-    for c in sorted(chainages_m):
-        if not kept or c - kept[-1] > _TOL_M:
-            kept.append(c)
-    return kept
-
-
 def trunk_cuts_m(
     spec: CorridorSpec, direction: str, cuts_m: tuple[float, ...]
 ) -> tuple[float, ...]:
@@ -106,7 +97,7 @@ def trunk_cuts_m(
     extra_m = [branch.junction_m]
     if direction == "up" and branch.flat:
         extra_m.append(branch.junction_m - diamond_m(spec.track_spacing_m)[0])
-    return tuple(_distinct([*cuts_m, *extra_m]))
+    return tuple(distinct_chainages_m([*cuts_m, *extra_m]))
 
 
 def trunk_signals_m(spec: CorridorSpec, direction: str, signals_m: list[float]) -> list[float]:
@@ -206,7 +197,7 @@ def _branch_signals_m(spec: CorridorSpec, track: str) -> list[float]:
     snapped_m = [
         _off_platform_m(c, branch, -sign * p_m) for c in grid_m if c > first_m + JUNCTION_CLEAR_M
     ]
-    return sorted(_distinct([*snapped_m, *own]), key=lambda c: sign * c)
+    return sorted(distinct_chainages_m([*snapped_m, *own]), key=lambda c: sign * c)
 
 
 def _off_platform_m(chainage_m: float, branch: BranchSpec, platform_m: float) -> float:

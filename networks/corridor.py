@@ -48,10 +48,11 @@ from __future__ import annotations
 import math
 import re
 from bisect import bisect_left
-from dataclasses import dataclass, fields
+from dataclasses import dataclass
 from itertools import pairwise
 from typing import Final
 
+from capacity.core.reprs import repr_without
 from networks.branch_rules import BranchSpec, check_branch
 from networks.geometry import (
     CHAINAGE_TOL_M,
@@ -124,8 +125,7 @@ class CorridorSpec:
         """The dataclass repr, without ``single_track_m`` while it is empty and ``branch`` while
         it is None (module docstring)."""
         hidden = {"single_track_m": not self.single_track_m, "branch": self.branch is None}
-        shown = [f.name for f in fields(self) if not hidden.get(f.name, False)]
-        return f"{type(self).__qualname__}({', '.join(f'{n}={getattr(self, n)!r}' for n in shown)})"
+        return repr_without(self, {k for k, absent in hidden.items() if absent})
 
     def __post_init__(self) -> None:
         self._normalise()

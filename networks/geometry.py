@@ -172,3 +172,12 @@ class Alignment:
         n = math.ceil((hi - lo) / step_m - 1e-9)
         inner = [lo + (hi - lo) * k / n for k in range(1, n)]
         return tuple(inner if to_m > from_m else reversed(inner))
+
+
+def distinct_chainages_m(chainages_m: Sequence[float]) -> list[float]:
+    """Sorted, one of each group within ``CHAINAGE_TOL_M``."""
+    kept: list[float] = []
+    for c in sorted(chainages_m):
+        if not kept or c - kept[-1] > CHAINAGE_TOL_M:
+            kept.append(c)
+    return kept

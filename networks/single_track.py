@@ -26,7 +26,7 @@ from collections.abc import Sequence
 from typing import Final
 
 from networks.corridor import CorridorSpec
-from networks.geometry import CHAINAGE_TOL_M, Alignment
+from networks.geometry import CHAINAGE_TOL_M, Alignment, distinct_chainages_m
 from networks.plain import PlainEdge, PlainNode
 from networks.single_track_rules import SWITCH_LENGTH_M, down_spans_m
 
@@ -53,15 +53,6 @@ def _spans_m(spec: CorridorSpec, direction: str) -> tuple[tuple[float, float], .
     return spec.single_track_m if direction == "up" else down_spans_m(spec.single_track_m)
 
 
-def _distinct(chainages_m: Sequence[float]) -> list[float]:
-    """Sorted, one of each group within the chainage tolerance."""
-    kept: list[float] = []
-    for c in sorted(chainages_m):
-        if not kept or c - kept[-1] > _TOL_M:
-            kept.append(c)
-    return kept
-
-
 def track_cuts_m(spec: CorridorSpec, direction: str) -> tuple[float, ...]:
     """Where the direction's own track is split: section ends, plus the ends of ``_spans_m``
     (up: the switches on the single track; down: the turnouts' far ends); not at a station."""
@@ -71,7 +62,7 @@ def track_cuts_m(spec: CorridorSpec, direction: str) -> tuple[float, ...]:
     stations_m = spec.station_chainages_m
     return tuple(
         c
-        for c in _distinct([*spec.cut_chainages_m(), *ends_m])
+        for c in distinct_chainages_m([*spec.cut_chainages_m(), *ends_m])
         if all(abs(c - s) > _TOL_M for s in stations_m)
     )
 
@@ -95,7 +86,7 @@ def shared_signals_m(spec: CorridorSpec) -> tuple[float, ...]:
         else:
             inner_m = [x for x in listed_m if start_m < x < end_m]
         signals_m += [_snapped_m(spec, x) for x in (start_m, *inner_m, end_m)]
-    return tuple(_distinct(signals_m))
+    return tuple(distinct_chainages_m(signals_m))
 
 
 def _snapped_m(spec: CorridorSpec, x_m: float) -> float:
@@ -207,7 +198,7 @@ def _turnout(
     side = 1.0 if lo_m >= single_m - _TOL_M else -1.0  # the down track's side of single_m
     breaks_m = [c for c, _ in spec.elevation_points_m if lo_m + _TOL_M < c < hi_m - _TOL_M]
     shape_m = [single_m + side * x for x in _turnout_points_m(length_m)]
-    inner_m = _distinct([*shape_m, *breaks_m, *plan.arc_points_m(lo_m, hi_m)])
+    inner_m = distinct_chainages_m([*shape_m, *breaks_m, *plan.arc_points_m(lo_m, hi_m)])
     inner_m = [c for c in inner_m if lo_m + _TOL_M < c < hi_m - _TOL_M]
     if to_m < from_m:
         inner_m.reverse()

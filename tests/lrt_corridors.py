@@ -8,9 +8,10 @@ test_network_generation, test_network_build and test_network_sumo.
 from __future__ import annotations
 
 import dataclasses
+import hashlib
 
 from networks.build import default_corridor
-from networks.lrt import STARTER_SIGNAL_OFFSET_M
+from networks.lrt import STARTER_SIGNAL_OFFSET_M, CorridorSpec, plain_xml_texts
 
 MILE_M = 1609.344  # station spacing, §4.2
 MAS_MPS = 22.352  # 50 mph, §3.2
@@ -27,3 +28,13 @@ LISTED_SIGNALS = dataclasses.replace(default_corridor(), signal_offsets_m=SIGNAL
 GRADED_SIGNALLED = dataclasses.replace(
     QUARTER_MILE_BLOCKS, elevation_profile_m=((0.0, 0.0), (MILE_M, 0.01 * MILE_M))
 )
+
+
+def xml_digest(spec: CorridorSpec) -> str:
+    """A digest of a corridor's generated plain XML and routes (unchanged-output checks)."""
+    texts, routes = plain_xml_texts(spec)
+    digest = hashlib.sha256()
+    for key in sorted(texts):
+        digest.update(f"{key}\0{texts[key]}\0".encode())
+    digest.update(repr(sorted(routes.items())).encode())
+    return digest.hexdigest()[:16]

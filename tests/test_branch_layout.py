@@ -18,6 +18,7 @@ from pathlib import Path
 from typing import Final
 
 import pytest
+from lrt_corridors import xml_digest
 
 from capacity.model.track import TrackDatabase
 from capacity.model.track_graph import JunctionKind, Movement, TrackGraph
@@ -66,15 +67,6 @@ UNCHANGED: Final = {
 }  # fmt: skip
 
 
-def _xml_digest(spec: CorridorSpec) -> str:
-    texts, routes = plain_xml_texts(spec)
-    digest = hashlib.sha256()
-    for key in sorted(texts):
-        digest.update(f"{key}\0{texts[key]}\0".encode())
-    digest.update(repr(sorted(routes.items())).encode())
-    return digest.hexdigest()[:16]
-
-
 # --- before netconvert ------------------------------------------------------------------------
 
 
@@ -83,7 +75,7 @@ def test_lines_without_a_branch_are_unchanged(name: str) -> None:
     """No branch: the plain XML, routes, repr and cache key are the ones from before."""
     spec, before = UNCHANGED[name]
     repr_digest = hashlib.sha256(repr(spec).encode()).hexdigest()[:16]
-    assert (_xml_digest(spec), repr_digest, cache_key(spec)) == before
+    assert (xml_digest(spec), repr_digest, cache_key(spec)) == before
     assert set(plain_xml_texts(spec)[1]) == {"up", "down"}
 
 

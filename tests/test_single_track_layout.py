@@ -20,6 +20,7 @@ from typing import Final
 
 import pytest
 import sumolib
+from lrt_corridors import xml_digest
 
 from capacity.model.track import TrackDatabase
 from capacity.model.track_graph import JunctionKind, TrackGraph
@@ -68,15 +69,6 @@ BEFORE: Final = {
 }
 
 
-def _xml_digest(spec: CorridorSpec) -> str:
-    texts, routes = plain_xml_texts(spec)
-    digest = hashlib.sha256()
-    for key in sorted(texts):
-        digest.update(f"{key}\0{texts[key]}\0".encode())
-    digest.update(repr(sorted(routes.items())).encode())
-    return digest.hexdigest()[:16]
-
-
 def _in_interval(chainage_m: float) -> bool:
     return any(s - 1e-6 <= chainage_m <= e + 1e-6 for s, e in INTERVALS_M)
 
@@ -89,7 +81,7 @@ def test_double_track_outputs_are_unchanged(name: str) -> None:
     """No single track: the plain XML, routes, repr and cache key are the ones from before."""
     spec = SPECS[name]
     repr_digest = hashlib.sha256(repr(spec).encode()).hexdigest()[:16]
-    assert (_xml_digest(spec), repr_digest, cache_key(spec)) == BEFORE[name]
+    assert (xml_digest(spec), repr_digest, cache_key(spec)) == BEFORE[name]
     assert "bidi" not in plain_xml_texts(spec)[0]
 
 

@@ -8,7 +8,7 @@ study parsing.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, fields
+from dataclasses import dataclass
 from typing import Final
 
 from capacity.adhesion.estimator import AdhesionEstimator
@@ -16,6 +16,7 @@ from capacity.adhesion.field import AdhesionField, ContaminantSensor
 from capacity.adhesion.map import MapRules
 from capacity.braking.ieee1698 import Ieee1698Parameters
 from capacity.braking.sbd_table import AdhesionTables, SbdTable
+from capacity.core.reprs import repr_without
 from capacity.model.schemes import SchemeKind
 from capacity.model.stock import RollingStock
 from capacity.ptc.driving import PtcSetup
@@ -47,8 +48,7 @@ class SchemePlan:
     def __repr__(self) -> str:
         """The dataclass repr, without ``overlap_m`` while it is 0 (run keys hash the repr:
         the plans without an overlap keep theirs)."""
-        shown = [f.name for f in fields(self) if f.name != "overlap_m" or self.overlap_m]
-        return f"{type(self).__qualname__}({', '.join(f'{n}={getattr(self, n)!r}' for n in shown)})"
+        return repr_without(self, set() if self.overlap_m else {"overlap_m"})
 
 
 @dataclass(frozen=True, slots=True)
@@ -99,10 +99,7 @@ class Timetable:
 
     def __repr__(self) -> str:
         hidden = {"offset_s"} if self.offset_s == 0.0 else set()
-        hidden |= set() if self.phases else {"phases"}
-        shown = [f for f in fields(self) if f.name not in hidden]
-        return (f"{type(self).__qualname__}("
-                + ", ".join(f"{f.name}={getattr(self, f.name)!r}" for f in shown) + ")")
+        return repr_without(self, hidden | (set() if self.phases else {"phases"}))
 
 
 @dataclass(frozen=True, slots=True)
