@@ -7,6 +7,8 @@ from __future__ import annotations
 
 from typing import Final
 
+import pytest
+
 from capacity.braking.onboard import ServiceBrakingModel
 from capacity.braking.reach import ReachTable
 from capacity.model.track import Station, TrackDatabase
@@ -120,3 +122,20 @@ def test_the_starter_holds_a_train_until_the_one_before_has_cleared() -> None:
     first = admitted.index(True)
     assert first > 30 and all(admitted[first:])
     assert tails[first - 1] < 300.0 <= tails[first]
+
+
+def test_a_departure_calls_its_route_as_early_as_an_arrival_at_the_top_speed() -> None:
+    """The call ahead is the horizon at the top speed over that speed: at 15 m/s with 1 m/s^2
+    and a 1 s step, v_ahead = 15 m/s, reach 15^2 / 2 + 15 = 127.5 m (the table's top entry),
+    2 steps 30 m, 10 m margin: 167.5 m, 11.2 s.  Less the time to draw up from a standstill
+    to the first stopping point ahead (sqrt(2 d / a)): 50 m short of the merge onto the single
+    track (its fouling point, 250 m) 10 s; 1050 m short of loop B (1300 m) more than the lead,
+    so 0; beyond the last junction nothing to draw up to."""
+    tracks = {d: _track(d) for d in ROUTES}
+    table = ReachTable.of(ServiceBrakingModel(SERVICE_MPS2, DT_S), TOP_MPS)
+    routes = RouteAuthority.of(GRAPH, tracks, [table], [1.0], TOP_MPS, DT_S)
+    assert routes is not None
+    lead_s = 167.5 / 15.0
+    assert routes.call_ahead_s(0, "east", 200.0) == pytest.approx(lead_s - 10.0)
+    assert routes.call_ahead_s(0, "east", 250.0) == 0.0
+    assert routes.call_ahead_s(0, "east", 1400.0) == pytest.approx(lead_s)

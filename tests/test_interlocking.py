@@ -321,3 +321,42 @@ def test_behind_another_service_on_plain_track_a_train_stops_at_the_section() ->
     interlocking = Interlocking(PLAIN, clearance_m=50.0, follow_tail=False)
     _, grants = interlocking.step(InterlockingState(), [ahead, behind])
     assert grants["b"].limit_m == pytest.approx(1000.0) and grants["b"].waits_for == {"a"}
+
+
+def test_a_train_fouls_a_merge_but_not_a_facing_switch() -> None:
+    """PASSING, 50 m clearance: E leaves loop track aE onto the single track m (a merge: W's
+    movement -m -> aW passes between two other sections), so it stops 50 m short of m
+    (250 m); it enters loop B at a facing switch (W's bW -> -m enters the section E stands
+    on), so it stops at bE itself (1300 m).  The same for W the other way."""
+    lock = Interlocking(PASSING, clearance_m=50.0)
+    for route in (EAST, WEST):
+        assert lock.stopping_points_m("", PASSING.route(route)) == (0.0, 250.0, 1300.0)
+
+
+#: A scissors' diagonal: up track ``a`` (1000 m), a facing switch onto ``d1`` (25 m), the
+#: diamond with the other diagonal ``e1`` -> ``e2``, ``d2`` (25 m), the platform ``p``.
+SCISSORS: Final = TrackGraph.of(
+    [Section(k, (k,), n) for k, n in (("a", 1000.0), ("a2", 300.0), ("d1", 25.0),
+                                      ("d2", 25.0), ("p", 250.0), ("e1", 25.0), ("e2", 25.0))],
+    [Junction("S", JunctionKind.SWITCH, (Movement("S", "a", "d1"), Movement("S", "a", "a2"))),
+     Junction("X", JunctionKind.CROSSING, (Movement("X", "d1", "d2"), Movement("X", "e1", "e2"))),
+     Junction("P", JunctionKind.SWITCH, (Movement("P", "d2", "p"),))],
+    foes=frozenset({frozenset({Movement("X", "d1", "d2"), Movement("X", "e1", "e2")})}))
+DIAGONAL: Final = ("a", "d1", "d2", "p")
+
+
+@pytest.mark.parametrize(("signals_m", "stops_m"), [
+    ((), (0.0, 975.0, 975.0, 1050.0)),  # the diamond's fouling point, before the switch
+    ((1000.0,), (0.0, 1000.0, 1000.0, 1050.0)),  # the home signal at the switch
+])
+def test_a_home_signal_within_the_clearance_is_the_stopping_point(
+        signals_m: tuple[float, ...], stops_m: tuple[float, ...]) -> None:
+    """Refused the diamond (d2 begins there, 1025 m), a train stops 50 m short of it, which
+    also holds for d1 (the lowest stopping point from a piece on); with the home signal at
+    the facing switch (1000 m, within those 50 m and a junction before the diamond) it stops
+    at the signal.  The walk takes d1 only once that point is within the horizon."""
+    lock = Interlocking(SCISSORS, clearance_m=50.0, signals_m={"up": signals_m})
+    t = TrainOnRoute("T", SCISSORS.route(DIAGONAL), 500.0, 400.0, 490.0, route="up")
+    assert lock.stopping_points_m("up", t.pieces) == stops_m
+    state, _ = lock.step(InterlockingState(), [t])
+    assert ("d1" in state.holds["T"].edges) == (stops_m[1] <= 990.0)

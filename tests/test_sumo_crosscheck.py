@@ -42,15 +42,6 @@ LAYOUTS: dict[str, dict[str, Any]] = {
         "directions": ("up", "down"), "trains": 4, "layover_s": 120.0, "aspects": 3,
         "sweep": {"coarse_headways_s": [120.0, 180.0, 240.0], "resolution_s": 2.0}},
 }
-#: Cases that miss TARGET_REL for a known reason (docs/benchmarks.md, point 5): at the
-#: terminal ours locks the route over the scissors' diamond for an arriving train when it is
-#: 874 m short of the home signal, SUMO at about 530 m, so a train due out across the diamond
-#: loses that race at headways where SUMO's wins (measured: 204 s against 194 s, +5.2 %).
-KNOWN_MISSES = {
-    "terminal": "ours locks the route over the scissors' diamond earlier than SUMO does",
-}
-
-
 @pytest.fixture(scope="module", params=list(LAYOUTS))
 def comparison(request: pytest.FixtureRequest) -> Comparison:
     """Both sides' searches on one case, shared by the tests of this module."""
@@ -69,13 +60,8 @@ def test_both_searches_end_and_the_lone_trains_agree(comparison: Comparison) -> 
         assert c.ours.result.unimpeded_s[key] == pytest.approx(sumo_s, rel=LONE_RUN_REL)
 
 
-def test_our_minimum_headway_is_within_5_percent_of_plain_sumo(
-        comparison: Comparison, request: pytest.FixtureRequest) -> None:
+def test_our_minimum_headway_is_within_5_percent_of_plain_sumo(comparison: Comparison) -> None:
     """Ours within 5 % of SUMO's minimum headway (measured: 144 s against 140 s on the double
-    track, 335 s against 340 s on the loop line); a known miss is a strict xfail, so that
-    closing the gap shows."""
+    track, 335 s against 340 s on the loop line, 198 s against 194 s at the terminal)."""
     c = comparison
-    if c.layout.name in KNOWN_MISSES:
-        request.node.add_marker(pytest.mark.xfail(reason=KNOWN_MISSES[c.layout.name],
-                                                  raises=AssertionError, strict=True))
     assert c.ours.min_headway_s == pytest.approx(c.sumo.min_headway_s, rel=TARGET_REL)

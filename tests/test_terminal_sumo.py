@@ -96,9 +96,10 @@ def test_turnbacks_never_share_a_platform_or_the_diamond(kind: str) -> None:
 
 def test_a_departure_from_platform_1_waits_for_an_arrival_crossing_to_platform_2() -> None:
     """Fixed block, a train every 90 s: when up_000 (platform 1) is due out, up_001 is
-    crossing the scissors towards platform 2; down_000 waits at its starter until the diamond
-    is clear (measured: 20 s), so its layover is longer than the least one; up_001 leaves
-    platform 2 straight, on time."""
+    crossing the scissors towards platform 2 (due at the home signal before down_000 has drawn
+    up the 190 m to its starter: it called its route first, RouteAuthority.call_ahead_s);
+    down_000 waits at its starter until the diamond is clear (measured: 18 s), so its layover
+    is longer than the least one; up_001 leaves platform 2 straight, on time."""
     waited_for_crossing = 0
     for run, time_s in _steps(_spec("fixed-block", 90.0)):
         ready = [t for t, arrive_s in run.sim.controller.at_terminal()

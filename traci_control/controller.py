@@ -202,6 +202,13 @@ class Controller:
         return self._tracks[e.direction].stations[0].stop_pos_m if e.front_m is None else (
             e.front_m)
 
+    def call_ahead_s(self, train_type: int, direction: str, front_m: float) -> float:
+        """How long before a departure standing at ``front_m`` on route ``direction`` is due
+        its route is called (RouteAuthority.call_ahead_s; 0 without an interlocking)."""
+        if self._routes is None:
+            return 0.0
+        return self._routes.call_ahead_s(train_type, direction, front_m)
+
     def order_of(self, train: ControlledTrain) -> Order:
         """The train's place in the interlocking's first come, first served order."""
         return train.precedence or self._order(train.service, train.scheduled_depart_s,

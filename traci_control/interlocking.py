@@ -25,9 +25,19 @@ train's route is walked ahead of its front, piece by piece (capacity.model.track
 Following a train of the same route is not the interlocking's business: the signalling scheme
 gives that limit (fixed block: signals; moving block: the tail ahead).
 
-A train refused a piece stops ``clearance_m`` short of it where the piece begins at a switch
-or crossing (clear of the junction: the fouling point), the walk looking that much further
-ahead; where it begins at a plain junction (a signal on plain track) it stops at the piece.
+A train refused a piece stops short of it at its *stopping point*:
+
+- ``clearance_m`` short of it where it begins at a junction the train would foul standing
+  there (a movement conflicting with its own passes between two other sections: a merge, a
+  diamond), the fouling point -- or at a signal of its route within that clearance at or
+  before the previous piece's start (a signal a junction or more before the fouling one, such
+  as a scissors' home signal, marks the fouling point);
+- at the piece itself at a plain junction (a signal on plain track) or a facing switch (every
+  movement conflicting with its own enters or leaves the section it stands on: occupancy
+  protects it).
+
+A piece's stopping point is never beyond a later piece's (the lowest from it on), and the walk
+takes a piece as soon as its stopping point lies within the horizon.
 
 A train *holds* the track from its tail to its front plus ``horizon_m`` ahead (its braking
 distance: what it must be sure of), up to its limit; everything behind its tail is released
@@ -140,6 +150,9 @@ class Interlocking:
     runs: tuple[frozenset[str], ...] = field(init=False)
     _run_of: dict[str, int] = field(init=False, repr=False, compare=False)
     _plain: frozenset[str] = field(init=False, repr=False, compare=False)
+    # by route: its pieces and their stopping points (computed on first use)
+    _stops: dict[str, tuple[tuple[RoutePiece, ...], tuple[float, ...]]] = field(
+        init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
         runs = single_track_runs(self.graph)
@@ -147,6 +160,7 @@ class Interlocking:
         object.__setattr__(self, "_run_of", {s: i for i, r in enumerate(runs) for s in r})
         object.__setattr__(self, "_plain", frozenset(
             j.id for j in self.graph.junctions if j.kind is JunctionKind.PLAIN))
+        object.__setattr__(self, "_stops", {})
 
     def step(self, state: InterlockingState, trains: Sequence[TrainOnRoute]
              ) -> tuple[InterlockingState, dict[str, Grant]]:
@@ -229,10 +243,11 @@ class Interlocking:
         others = {k: h for k, h in holds.items() if k != t.train}
         rivals = {k: b for k, (route, b) in bodies.items() if route != t.route}
         previous: RoutePiece | None = None
-        for piece in t.pieces:
+        for piece, stop_m in zip(t.pieces, self.stopping_points_m(t.route, t.pieces),
+                                 strict=True):
             if piece.end_m <= t.tail_m:
                 continue
-            if piece.start_m > t.front_m + t.horizon_m + self.clearance_m:
+            if stop_m > t.front_m + t.horizon_m:
                 break
             followed = self._followed(t, piece, rivals)
             if piece.edge not in own.edges:
@@ -242,14 +257,14 @@ class Interlocking:
                 if stop is not None:
                     self._wait(t.train, piece, locks, waiting)
                     hold = Hold(frozenset(edges), frozenset(movements))
-                    return Grant(self._stop_m(t, piece, previous), stop, piece.section), hold
+                    return Grant(_short_of(t, piece, stop_m), stop, piece.section), hold
             self._take_lock(t.train, t.pieces, piece, locks)
             if previous is not None:
                 movements.add(self.graph.movement(previous.edge, piece.edge))
             edges.add(piece.edge)
             if followed:  # the piece is this train's next (no one merges in), behind them
                 hold = Hold(frozenset(edges), frozenset(movements))
-                return Grant(self._behind_m(t, piece, previous, followed),
+                return Grant(self._behind_m(t, piece, stop_m, followed),
                              frozenset(followed), piece.section), hold
             previous = piece
         return Grant(math.inf), Hold(frozenset(edges), frozenset(movements))
@@ -262,26 +277,48 @@ class Interlocking:
         tails = {k: piece.start_m + b[piece.edge] for k, b in rivals.items() if piece.edge in b}
         return {k: pos for k, pos in tails.items() if pos > t.front_m - ON_PIECE_M}
 
-    def _behind_m(self, t: TrainOnRoute, piece: RoutePiece, previous: RoutePiece | None,
+    def _behind_m(self, t: TrainOnRoute, piece: RoutePiece, stop_m: float,
                   followed: Mapping[str, float]) -> float:
         """Where a train stops behind trains of another route ahead on ``piece``: at the
         last one's tail (moving block), or short of the piece if it is not on it yet."""
         tail_m = min(followed.values())
         if self.follow_tail or piece.start_m <= t.front_m:
             return tail_m
-        return self._stop_m(t, piece, previous)
+        return _short_of(t, piece, stop_m)
 
-    def _stop_m(self, t: TrainOnRoute, piece: RoutePiece, previous: RoutePiece | None
-                ) -> float:
-        """Where a train refused ``piece`` stops: ``clearance_m`` short of it where it begins
-        at a switch or crossing (clear of the junction), unless its front is already past
-        that point; at the piece itself where it begins at a plain junction (a signal or a
-        section break on plain track: there is nothing to foul)."""
-        clear_m = piece.start_m - self.clearance_m
-        if previous is not None and self.graph.movement(previous.edge,
-                                                         piece.edge).junction in self._plain:
-            return piece.start_m
-        return clear_m if clear_m > t.front_m + ON_PIECE_M else piece.start_m
+    def stopping_points_m(self, route: str, pieces: tuple[RoutePiece, ...]
+                          ) -> tuple[float, ...]:
+        """Each piece's stopping point on a route (see the module docstring)."""
+        cached = self._stops.get(route)
+        if cached is None or cached[0] is not pieces:
+            cached = (pieces, self._stopping_points_m(route, pieces))
+            self._stops[route] = cached
+        return cached[1]
+
+    def _stopping_points_m(self, route: str, pieces: Sequence[RoutePiece]
+                           ) -> tuple[float, ...]:
+        signals_m = self.signals_m.get(route, ())
+        raw = [pieces[0].start_m] if pieces else []
+        for previous, piece in itertools.pairwise(pieces):
+            movement = self.graph.movement(previous.edge, piece.edge)
+            if not self._fouls(movement, previous):
+                raw.append(piece.start_m)
+                continue
+            clear_m = piece.start_m - self.clearance_m
+            at = bisect_right(signals_m, previous.start_m + ON_PIECE_M)
+            raw.append(max(clear_m, signals_m[at - 1]) if at else clear_m)
+        lowest = list(itertools.accumulate(reversed(raw), min))
+        return tuple(reversed(lowest))
+
+    def _fouls(self, movement: Movement, previous: RoutePiece) -> bool:
+        """Whether a train standing at the end of ``previous`` fouls a movement conflicting
+        with ``movement``: one between two sections neither of which it stands on."""
+        if movement.junction in self._plain:
+            return False
+        own = previous.section
+        return any(self.graph.section_of(m.from_edge).id != own
+                   and self.graph.section_of(m.to_edge).id != own
+                   for m in self.graph.conflicting(movement))
 
     def _blocked(self, train: str, piece: RoutePiece, previous: RoutePiece | None,
                  others: Mapping[str, Hold], locks: Mapping[int, Lock],
@@ -322,6 +359,12 @@ class Interlocking:
         elif train not in lock.holders:
             locks[run] = replace(lock, edges=lock.edges | run_edges,
                                  holders=lock.holders | {train})
+
+
+def _short_of(t: TrainOnRoute, piece: RoutePiece, stop_m: float) -> float:
+    """Where a train refused ``piece`` stops: its stopping point, or the piece itself once
+    the front is past that point."""
+    return stop_m if stop_m > t.front_m + ON_PIECE_M else piece.start_m
 
 
 def _check_deadlock(trains: Sequence[TrainOnRoute], grants: Mapping[str, Grant]) -> None:

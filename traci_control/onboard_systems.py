@@ -72,6 +72,18 @@ def route_authority(spec: RunSpec, tracks: Mapping[str, TrackDatabase], graph: T
     top_mps = spec.mas_mps * MAX_SPEED_FACTOR
     plan = spec.scheme
     return RouteAuthority.of(graph, tracks, reach_tables(spec, top_mps),
-                             [s.max_accel_mps2 for s in spec.mix], top_mps, spec.step_length_s,
+                             [s.max_accel_mps2 for s in spec.mix],
+                             _highest_speed_mps(spec, tracks, top_mps), spec.step_length_s,
                              plan.kind.moving_block, plan.route_setting_s, Release(plan.release),
                              terminal_routes)
+
+
+def _highest_speed_mps(spec: RunSpec, tracks: Mapping[str, TrackDatabase], top_mps: float
+                       ) -> float:
+    """The highest speed a train's supervision lets it reach: the line's top speed plus the
+    speed tolerance (the controller's check: a violation above it), or ``top_mps`` (the vType's)
+    for PTC freight, whose engineer's own speed is checked by PTC's overspeed rule alone."""
+    if spec.ptc is not None:
+        return top_mps
+    line_mps = max(max(t.speed_limits_mps) for t in tracks.values())
+    return min(top_mps, line_mps + spec.speed_tolerance_mps)

@@ -5,14 +5,17 @@ database counts them); the interlocking (traci_control.interlocking) walks the s
 network's track graph.  Each step every train is given to it in timetable order (scheduled
 departure, then id: first come, first served) with the track it must hold ahead of its front:
 
-    horizon = reach(min(v_top, v + 2 a_max dt)) + 2 v_top dt + HOLD_MARGIN_M
+    horizon = reach(v_ahead) + 2 v_ahead dt + HOLD_MARGIN_M
+    v_ahead = min(v + 2 a_max dt, max(v, v_top))
 
 where ``reach`` is the distance its own on-board model needs to a limit at that speed
-(capacity.braking.reach): whatever the interlocking refuses beyond its horizon, the train can
-stop for with its own curve, even after accelerating for a step.  The train's MA is the lower of
-the signalling scheme's (following on the same route) and the interlocking's limit (opposing
-trains, direction locks on single track, conflicting movements at junctions, another route's
-train ahead).
+(capacity.braking.reach) and ``v_top`` the highest speed its supervision lets it reach (the
+line's top speed plus the speed tolerance; PTC freight, whose engineer may run over the
+limit: the vType's top speed): whatever the interlocking refuses beyond its horizon, the train
+can stop for with its own curve, even after accelerating for two steps.  The train's MA is
+the lower of the signalling scheme's (following on the same route) and the interlocking's
+limit (opposing trains, direction locks on single track, conflicting movements at junctions,
+another route's train ahead).
 
 A network without shared track or conflicting movements (the generated double-track line) has
 nothing to interlock: :meth:`RouteAuthority.of` returns None and the controller runs as before,
@@ -36,6 +39,7 @@ from capacity.core.errors import OperationalFailure
 from capacity.model.track import TrackDatabase
 from capacity.model.track_graph import RoutePiece, TrackGraph
 from traci_control.interlocking import (
+    ON_PIECE_M,
     Deadlock,
     Grant,
     Interlocking,
@@ -175,15 +179,33 @@ class RouteAuthority:
         """How far ahead the train must hold its track; never short of last step's limit,
         so a limit once given stands until the track beyond it is granted (an MA does not
         come back once it has been given, whatever the train's speed)."""
-        reach = self.reaches[t.train_type]
-        ahead_mps = min(self.top_mps, t.speed_mps + 2.0 * self.accel_mps2[t.train_type] * self.dt_s)
-        horizon_m = reach.reach_m(ahead_mps) + 2.0 * self.top_mps * self.dt_s + HOLD_MARGIN_M
-        horizon_m = max(horizon_m, t.hold_to_m - t.front_m)
+        horizon_m = max(self._moving_horizon_m(t.train_type, t.speed_mps),
+                        t.hold_to_m - t.front_m)
         previous = self.grants.get(t.vehicle_id)
         if previous is not None and previous.limit_m < math.inf:
             horizon_m = max(horizon_m, previous.limit_m - t.front_m + HOLD_MARGIN_M)
         return horizon_m
 
+    def _moving_horizon_m(self, train_type: int, speed_mps: float) -> float:
+        """The module docstring's horizon of a train of ``train_type`` at ``speed_mps``."""
+        ahead_mps = min(speed_mps + 2.0 * self.accel_mps2[train_type] * self.dt_s,
+                        max(speed_mps, self.top_mps))
+        reach_m = self.reaches[train_type].reach_m(ahead_mps)
+        return reach_m + 2.0 * ahead_mps * self.dt_s + HOLD_MARGIN_M
+
+    def call_ahead_s(self, train_type: int, route: str, front_m: float) -> float:
+        """How long before it is due out a departure of ``train_type`` standing at ``front_m``
+        on ``route`` calls its route (traci_control.simulation: a turnback): as long as a
+        train at the top speed takes the track before it reaches a point (its horizon over its
+        speed), less the time it takes from a standstill to draw up to its first stopping point
+        (sqrt(2 d / a): its starter, or the fouling point of the junction ahead); so that the
+        departure and a train arriving at the top speed claim in the order they are due
+        there."""
+        lead_s = self._moving_horizon_m(train_type, self.top_mps) / self.top_mps
+        stops_m = self.interlocking.stopping_points_m(route, self.pieces[route])
+        to_go_m = next((x for x in stops_m if x > front_m + ON_PIECE_M), front_m) - front_m
+        draw_s = math.sqrt(2.0 * to_go_m / self.accel_mps2[train_type])
+        return max(lead_s - draw_s, 0.0)
 
 def _stubs(interlocking: Interlocking, graph: TrackGraph, last_edges: Sequence[str]
            ) -> frozenset[str]:

@@ -232,32 +232,45 @@ class Simulation:
                         self._lengths_m[dep.train_type], dep.train_type, self._front_m(dep),
                         dep.precedence, dep.hold_to_m, dep.boards_ahead)
 
+    def _call_ahead_s(self, dep: Departure) -> float:
+        """How long before it is due a turnback's route out is called: 0 from a tail track,
+        else the controller's call ahead for a train standing where it turns back."""
+        if self._terminal is None or self._terminal.tail_track or dep.front_m is None:
+            return 0.0
+        return self.controller.call_ahead_s(dep.train_type, dep.route_id, dep.front_m)
+
     def _turn_back(self, now_s: float) -> None:
-        """Every train standing at a terminal whose layover is over leaves as its next
-        service, once that service's starter clears (networks.terminal): it is taken off its
-        inbound route and put on the outbound one where it stands, its rear now its front.
-        The outbound service's departure is that moment: the planner times a terminal's
-        departures for when the route out is free, so a wait for the starter lengthens the
-        layover (it holds the platform), not the delay."""
+        """Every train standing at a terminal whose layover is (nearly) over leaves as its
+        next service, once that service's starter clears (networks.terminal): it is taken off
+        its inbound route and put on the outbound one where it stands, its rear now its front.
+        At a stub platform its route out is called ahead of the layover's end (as early as a
+        train arriving at the top speed calls its route, less the time to draw up to the
+        starter, so the two claim the terminal's junctions in the order they are due there:
+        :meth:`_call_ahead_s`); put on then, it stands until the layover is over.  Its
+        departure is when the layover is over or, if its starter clears only later, that
+        moment: the planner times a terminal's departures for when the route out is free, so
+        a wait for the starter lengthens the layover (it holds the platform), not the delay."""
         if self._terminal is None:
             return
         for train, arrive_s in self.controller.at_terminal():
             ready_s = arrive_s + self._terminal.layover_s
-            if now_s + 1e-9 < ready_s:
-                continue
             dep = self._terminal.outbound(train, ready_s, self._tracks,
                                           self.controller.order_of(train))
+            if now_s + 1e-9 < ready_s - self._call_ahead_s(dep):
+                continue
             entering = [self._entering(d) for d in self._waiting.values()]
             if not self.controller.admits(dep.vehicle_id, dep.route_id, dep.time_s,
                                           train.length_m, dep.train_type, entering,
                                           self._entering(dep), train.vehicle_id):
-                self.controller.held_at_starter(dep.route_id, self._front_m(dep))
+                if now_s + 1e-9 >= ready_s:
+                    self.controller.held_at_starter(dep.route_id, self._front_m(dep))
                 continue
+            depart_s = max(now_s, ready_s)
             self.controller.retire(train.vehicle_id, now_s)
             sumo_api.remove_train(train.vehicle_id)
             self._turned.add(train.vehicle_id)
-            self._put_on(dataclasses.replace(dep, time_s=now_s))
-            self.turns.append(Turnback(train.vehicle_id, dep.vehicle_id, arrive_s, now_s))
+            self._put_on(dataclasses.replace(dep, time_s=depart_s))
+            self.turns.append(Turnback(train.vehicle_id, dep.vehicle_id, arrive_s, depart_s))
 
 
 def _controller(

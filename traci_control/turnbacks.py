@@ -2,10 +2,11 @@
 standing where it turns back leaves as, and the round trips the fleet follows from.
 
 A train stands where it turns back (at its stub platform, or at the end of a tail track
-beyond its platform); once the layover is over and its starter clears
-(traci_control.simulation), it is taken off its inbound route and put on the outbound route
-from there as the next service of the same number, its front where its rear was (both
-routes' stub tracks are the same rails: one's end is the other's start).  From a tail track
+beyond its platform); once the layover is over (at a stub platform: nearly over, its route out
+called ahead) and its starter clears (traci_control.simulation), it is taken off its inbound
+route and put on the outbound route from there as the next service of the same number, its
+front where its rear was (both routes' stub tracks are the same rails: one's end is the
+other's start).  From a tail track
 it runs to its first platform and boards there first (``boards_ahead``).  It keeps the
 inbound train's place in the interlocking's order, and holds its route out through the
 terminal's junctions (``BuiltNetwork.turnback_exits``) from the start, so its starter clears

@@ -9,7 +9,11 @@ own model does.
 
 The reach is tabulated once per train type on a grid of speeds up to the top speed, each entry
 found by bisection on the (monotone) permitted speed; a lookup takes the entry of the next grid
-speed at or above the asked one (never shorter than the model's own distance).
+speed at or above the asked one (never shorter than the model's own distance, the reach being
+non-decreasing in speed).  The grid is fine enough for that to cost little: 400 speeds, so at
+22 m/s with 0.39 m/s^2 (1.5 x a 50 mph MAS on top) an entry is at most 5 m longer than the
+model's reach.  A chord between coarser grid speeds would not be safe: the reach of a model
+with a stop tolerance, or of a tabulated SBD, is not convex everywhere (tests/test_reach.py).
 
 >>> from capacity.braking.onboard import ServiceBrakingModel
 >>> table = ReachTable.of(ServiceBrakingModel(1.0, 1.0), top_mps=20.0)
@@ -30,7 +34,7 @@ from typing import Final
 
 from capacity.braking.onboard import AuthorityModel
 
-GRID_POINTS: Final = 48
+GRID_POINTS: Final = 400
 _BISECTIONS: Final = 60
 _FAR_M: Final = 1.0e6  # no train needs more than 1000 km to stop
 
