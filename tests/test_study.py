@@ -250,8 +250,9 @@ def test_lrv_is_the_dissertation_train() -> None:
 
 
 def test_emu_is_the_stated_assumption() -> None:
-    """The generic 4-car EMU: 97 m, 1.0 / 0.9 / 1.3 m/s^2, 180 t."""
-    assert BUILT_IN_STOCK["emu"]() == RollingStock("emu", 97.0, 1.0, 0.9, 1.3, 180_000.0)
+    """The generic 4-car EMU: 97 m, 1.0 / 0.9 / 1.3 m/s^2, 180 t, 0.9 m/s^2 guaranteed."""
+    assert BUILT_IN_STOCK["emu"]() == RollingStock("emu", 97.0, 1.0, 0.9, 1.3, 180_000.0,
+                                                   guaranteed_decel_mps2=0.9)
 
 
 def test_manifest_braking_follows_f311_table_f1() -> None:

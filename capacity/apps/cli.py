@@ -17,6 +17,7 @@ Exit codes: 0 done; 1 a run failed (the others finish and are reported) or SUMO 
 from __future__ import annotations
 
 import argparse
+import contextlib
 import json
 import os
 import sys
@@ -34,7 +35,9 @@ from capacity.apps.sbd_report import evaluate_sbd, sbd_json, sbd_text, write_plo
 from capacity.apps.study_run import check_networks, executor_for
 from capacity.core.errors import SafetyViolation, StudyError
 from capacity.output.figures import check_chart_path
+from capacity.output.sbd_parameters import sbd_parameters_frame, sbd_parameters_text
 from capacity.run.executors import Simulate
+from capacity.run.plans import sbd_warnings
 from capacity.run.results import load_table
 from capacity.run.tables import console_table
 from capacity.study.axes import describe_study, sweep_points
@@ -110,6 +113,7 @@ def _run(args: argparse.Namespace, simulate: Simulate) -> int:
         raise StudyError(str(path), "--jobs", "must be >= 1")
     out_dir = _out_dir(path, study, args.out)
     n_networks = check_networks(path, study)
+    _warn(path, study)
     n_points = len(sweep_points(study))
     print(f"{study.name}: {len(study.schemes)} scheme(s) x {n_points} sweep point(s) "
           f"on {n_networks} network(s)")
@@ -117,6 +121,7 @@ def _run(args: argparse.Namespace, simulate: Simulate) -> int:
     executor = executor_for(study, args.jobs, args.dask, simulate)
     outcome = study_run.run(path, study, out_dir, executor, args.force)
     print(console_table(outcome.summary))
+    print(sbd_parameters_text(sbd_parameters_frame(study.train_sbds())))
     if outcome.failed_runs:
         print(f"{outcome.failed_runs} run(s) failed: see runs.csv and runs/*.failed/error.log",
               file=sys.stderr)
@@ -129,7 +134,14 @@ def _validate(args: argparse.Namespace) -> int:
     study = load_study(args.study)
     check_networks(args.study, study)
     print(describe_study(args.study, study))
+    _warn(args.study, study)
     return 0
+
+
+def _warn(path: Path, study: Study) -> None:
+    """The study's warnings (capacity.run.plans.sbd_warnings), one line each on stderr."""
+    for warning in sbd_warnings(study):
+        print(f"warning: {path}: {warning}", file=sys.stderr)
 
 
 def _results(args: argparse.Namespace) -> int:
@@ -140,6 +152,8 @@ def _results(args: argparse.Namespace) -> int:
         raise StudyError(str(args.out), "", "no summary.parquet: not a finished study output"
                          ) from None
     print(console_table(summary))
+    with contextlib.suppress(FileNotFoundError):  # a study output from before the table
+        print(sbd_parameters_text(load_table(args.out, "sbd_parameters")))
     return 0
 
 

@@ -22,6 +22,7 @@ import pandas as pd
 from capacity.braking.ieee1698 import sbd_breakdown
 from capacity.core.errors import StudyError
 from capacity.output.charts import headway_chart
+from capacity.output.sbd_parameters import sbd_parameters_frame
 from capacity.output.study_outputs import report_schemes, with_occupancy, write_charts, write_html
 from capacity.run.engine import Engine, StudyResult, run_study
 from capacity.run.executors import DaskExecutor, Executor, LocalExecutor, Simulate
@@ -187,6 +188,7 @@ def run(path: Path, study: Study, out_dir: Path, executor: Executor, force: bool
     by_point = report_schemes(result)
     frames["summary"] = with_occupancy(study, result, frames["summary"], by_point)
     frames["sbd_breakdown"] = sbd_frame(sbd_breakdown(study.network.mas_mps, sbd_of(study)))
+    frames["sbd_parameters"] = sbd_parameters_frame(study.train_sbds())
     write_tables(out_dir, frames)
     chart_files = []
     headway_png = _headway_chart(study, result, out_dir)
@@ -198,7 +200,8 @@ def run(path: Path, study: Study, out_dir: Path, executor: Executor, force: bool
     _write_json(out_dir / "metadata.json", _metadata(path, study, result, wall_s))
     seeds = tuple(sorted({p.seed for p in result.points}))
     write_html(out_dir / "report.html", path, study, frames["summary"], chart_files,
-               {name: frames[name] for name in ("sweep", "scan", "runs") if name in frames},
+               {name: frames[name] for name in ("sbd_parameters", "sweep", "scan", "runs")
+                if name in frames},
                seeds, wall_s)
     return Outcome(frames["summary"], result.failed, wall_s)
 

@@ -5,8 +5,9 @@ optional overrides, ``length_m`` and ``service_decel_mps2``:
 
 - ``lrv``: the dissertation's light rail vehicle (Thurston 2012): 22,455 lb per
   axle (§6.6) and 2 mphps maximum acceleration (§3.2 part D), an 800 ft train as Appendix C
-  assumes.  Service braking defaults to the IEEE 1698 full braking rate of §3.2 (0.88 mphps),
-  so the driver never plans to brake harder than the SBD assumes.
+  assumes.  Its guaranteed braking rate is the IEEE 1698 full braking rate of §3.2 parts H+I
+  (0.88 mphps), and service braking defaults to it, so the driver never plans to brake
+  harder than the SBD assumes.
 - ``emu``: a generic 4-car commuter EMU (an assumption of this tool, see ``EMU_*``).
 - ``unit-freight``, ``unit-aluminum-coal``, ``manifest-freight``, ``intermodal-freight``: the
   four train types of the TTCI predictive braking enforcement algorithm
@@ -52,6 +53,9 @@ EMU_MASS_KG: Final = 180_000.0
 EMU_MAX_ACCEL_MPS2: Final = 1.0
 EMU_SERVICE_DECEL_MPS2: Final = 0.9
 EMU_EMERGENCY_DECEL_MPS2: Final = 1.3
+# Its guaranteed rate for the SBD (IEEE 1698 parts H+I): the service rate, well below the
+# nominal emergency rate, as a rate that must hold on poor adhesion (an assumption too).
+EMU_GUARANTEED_DECEL_MPS2: Final = 0.9
 
 # TTCI PBEA 2012; US units, as the spec writes them.
 BCP_CONTROL_PSI: Final = 64.0  # F3.1.1: nominal brake shoe force is given at 64 psi BCP
@@ -94,6 +98,9 @@ class RollingStock:
     mass_kg: float
     freight: FreightConsist | None = None  # the PBEA F3.1.1 consist of a freight train
     etcs: OnboardBrakes | None = None  # supervision = "etcs": its ETCS brake data (Friman)
+    # the rate its brakes guarantee in any condition the SBD covers (IEEE 1698 parts H+I);
+    # None: not known, the SBD then takes the emergency rate (capacity.study.sbd_sources)
+    guaranteed_decel_mps2: float | None = None
 
     def __post_init__(self) -> None:
         for field in ("length_m", "max_accel_mps2", "service_decel_mps2", "mass_kg"):
@@ -104,6 +111,10 @@ class RollingStock:
             raise ValueError(
                 f"emergency_decel_mps2 ({self.emergency_decel_mps2:g}) must be >= "
                 f"service_decel_mps2 ({self.service_decel_mps2:g})")
+        g = self.guaranteed_decel_mps2
+        if g is not None and not 0.0 < g <= self.emergency_decel_mps2:
+            raise ValueError(f"guaranteed_decel_mps2 ({g:g}) must be > 0 and at most "
+                             f"emergency_decel_mps2 ({self.emergency_decel_mps2:g})")
 
 
 class StockFactory(Protocol):
@@ -127,6 +138,7 @@ def lrv(length_m: float | None = None, service_decel_mps2: float | None = None) 
         service_decel_mps2=service,
         emergency_decel_mps2=max(service, mphps_to_mps2(EMERGENCY_BRAKE_MPHPS)),
         mass_kg=lb_to_kg(LRV_AXLE_LOAD_LB) * LRV_AXLES_PER_CAR * n_cars,
+        guaranteed_decel_mps2=mphps_to_mps2(SERVICE_BRAKE_MPHPS),
     )
 
 
@@ -142,6 +154,7 @@ def emu(length_m: float | None = None, service_decel_mps2: float | None = None) 
         service_decel_mps2=service,
         emergency_decel_mps2=max(service, EMU_EMERGENCY_DECEL_MPS2),
         mass_kg=EMU_MASS_KG / EMU_CARS * n_cars,
+        guaranteed_decel_mps2=EMU_GUARANTEED_DECEL_MPS2,
     )
 
 

@@ -36,9 +36,11 @@ from capacity.run.spec import (
 from capacity.study.adhesion import AdhesionConfig
 from capacity.study.ptc import PtcConfig
 from capacity.study.sbd_config import load_sbd_study
+from capacity.study.sbd_sources import TrainSbd, train_sbd
 from capacity.study.schema import Study
 from capacity.study.schemes import (
     AnySchemeConfig,
+    FixedBlockConfig,
     MovingBlockAdhesionConfig,
     MovingBlockConfig,
     MovingBlockEtcsConfig,
@@ -117,7 +119,52 @@ def stock_of(study: Study) -> RollingStock:
 
 
 def sbd_of(study: Study) -> Ieee1698Parameters:
-    return Ieee1698Parameters(**study.sbd.overrides())
+    """The study train's worst-case SBD parameters (capacity.study.sbd_sources): from the
+    train, with the study's and the train's own overrides."""
+    return sbd_sources_of(study).parameters
+
+
+def sbd_warnings(study: Study) -> list[str]:
+    """What ``validate`` and ``run`` warn of in the trains' SBDs: parameters borrowed from
+    the LRV (another train's safety case), a nominal emergency rate taken as the guaranteed
+    one, and (a generated line) an SBD at the MAS longer than the station spacing."""
+    if not _uses_ieee_sbd(study):
+        return []
+    warnings, trains = [], {t.train: t for t in study.train_sbds()}
+    for t in trains.values():
+        if t.borrowed:
+            warnings.append(f"train {t.train!r}: its worst-case SBD takes {', '.join(t.borrowed)} "
+                            "from the LRV of Thurston 2012 §3.2, another train's values; give "
+                            "its own in [sbd] or the train's sbd")
+        if t.nominal_braking:
+            warnings.append(f"train {t.train!r}: its SBD brakes at its nominal emergency rate "
+                            f"({t.parameters.brake_rate_mps2:g} m/s²), none is given as "
+                            "guaranteed; give guaranteed_decel_mps2")
+    if study.network.folder is None:
+        spacing_m = study.network.station_spacing_m
+        for t in trains.values():
+            sbd_m = float(sbd_distance_m(study.network.mas_mps, t.parameters))
+            if sbd_m > spacing_m:
+                warnings.append(f"train {t.train!r}: its worst-case SBD at the MAS ({sbd_m:.0f} m) "
+                                f"is longer than the station spacing ({spacing_m:.0f} m)")
+    return warnings
+
+
+def _uses_ieee_sbd(study: Study) -> bool:
+    """Whether a scheme runs on the IEEE 1698 SBD: moving-block-worst-case's supervision, or
+    fixed blocks on a generated line whose length follows from the SBD (the statistical and
+    adhesion schemes take theirs from their sbd_config, ETCS and PTC their own curves)."""
+    return any(isinstance(s, MovingBlockConfig) or (
+        isinstance(s, FixedBlockConfig) and study.network.folder is None
+        and s.block_length_m is None and s.signal_positions_m is None)
+        for s in study.schemes)
+
+
+def sbd_sources_of(study: Study) -> TrainSbd:
+    """The study train's SBD parameters with their sources."""
+    stock = study.rolling_stock
+    return train_sbd(stock_of(study), study.sbd.overrides(),
+                     stock.sbd.overrides() if stock.sbd else None, stock.name)
 
 
 def scheme_plan(
@@ -284,7 +331,7 @@ def run_spec(
         adhesion=adhesion_setup(study.adhesion, scheme),
         user_line=user_line_of(study),
         train_types=study.train_types() if _has_types(study) else (),
-        train_sbds=tuple(Ieee1698Parameters(**o) for o in study.train_sbd_overrides())
-        if _has_types(study) else (),
+        train_sbds=tuple(t.parameters for t in study.train_sbds()) if _has_types(study)
+        else (),
         ptc=ptc_setup(study.ptc),
     )

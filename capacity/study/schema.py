@@ -42,6 +42,7 @@ from capacity.study.fields import (
     StrictModel,
 )
 from capacity.study.ptc import PtcConfig
+from capacity.study.sbd_sources import TrainSbd, train_sbd
 from capacity.study.schemes import FIXED_BLOCK_KEYS, SchemeConfig
 from capacity.study.search import (
     DEFAULT_OFFSETS,
@@ -300,11 +301,12 @@ class Study(StrictModel):
             for n, c in zip(names, self.train_configs(), strict=True)
         )
 
-    def train_sbd_overrides(self) -> tuple[dict[str, float], ...]:
-        """Each mix entry's IEEE 1698 overrides: the study's [sbd], then the train's own."""
+    def train_sbds(self) -> tuple[TrainSbd, ...]:
+        """Each mix entry's IEEE 1698 parameters with their sources: from the train, then
+        the study's [sbd], then the train's own (capacity.study.sbd_sources)."""
         base = self.sbd.overrides()
-        return tuple({**base, **(c.sbd.overrides() if c.sbd else {})}
-                     for c in self.train_configs())
+        return tuple(train_sbd(stock, base, c.sbd.overrides() if c.sbd else None, c.name)
+                     for stock, c in zip(self.train_types(), self.train_configs(), strict=True))
 
 
 def described_error(err: ErrorDetails) -> tuple[str, str]:

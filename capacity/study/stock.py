@@ -68,6 +68,9 @@ class StockConfig(StrictModel):
     service_decel_mps2: PositiveAcceleration | None = None
     emergency_decel_mps2: PositiveAcceleration | None = None
     mass_kg: PositiveMass | None = None
+    # the rate its brakes guarantee (IEEE 1698 parts H+I, the SBD's braking): the library's,
+    # or for a custom train its emergency rate unless given (capacity.study.sbd_sources)
+    guaranteed_decel_mps2: PositiveAcceleration | None = None
     # this train's IEEE 1698 overrides on top of the study's [sbd]: its on-board model under
     # moving-block-worst-case (a train mix can mix on-board models)
     sbd: SbdConfig | None = None
@@ -96,6 +99,8 @@ class StockConfig(StrictModel):
 def stock_from_config(config: StockConfig) -> RollingStock:
     """The train of ``[rolling_stock]``: a library entry with its overrides, or custom."""
     given = {f: getattr(config, f) for f in STOCK_FIELDS if getattr(config, f) is not None}
+    if config.guaranteed_decel_mps2 is not None:
+        given["guaranteed_decel_mps2"] = config.guaranteed_decel_mps2
     if config.name == "custom":
         missing = [f for f in STOCK_FIELDS if f not in given]
         if missing:
