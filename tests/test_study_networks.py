@@ -105,14 +105,17 @@ mix = ["rolling_stock", "short_emu"]
 
 
 def test_each_train_of_a_mix_has_its_own_on_board_sbd() -> None:
-    """[stocks.x] sbd overrides the study's [sbd] for that train's worst-case supervision."""
+    """[stocks.x] sbd overrides the study's [sbd] for that train's worst-case supervision
+    (here also its own braking and acceleration, pinned to the LRV's so that only the reaction
+    time differs)."""
     from capacity.run.onboard_models import make_authorities
     from capacity.run.plans import run_spec
     from capacity.run.sweep import plans_of
     from capacity.study.schema import Study
 
     study = Study.model_validate({
-        "stocks": {"quick": {"name": "emu", "sbd": {"reaction_time_s": 2.0}}},
+        "stocks": {"quick": {"name": "emu", "sbd": {
+            "reaction_time_s": 2.0, "brake_rate_mps2": 0.3933952, "runaway_accel_mps2": 0.89408}}},
         "timetable": {"mix": ["rolling_stock", "quick"]},
         "schemes": [{"type": "moving-block-worst-case"}],
     })

@@ -7,12 +7,32 @@ docs/models/sumo.md).
 
 from __future__ import annotations
 
+import pickle
+
+from capacity.core.errors import WorkerError
 from capacity.run.records import RunRecords
 from capacity.run.spec import RunSpec
 
 
 def simulate(spec: RunSpec) -> RunRecords:
-    """One run of ``spec`` (module-level, so that it pickles by name)."""
+    """One run of ``spec`` (module-level, so that it pickles by name); its error travels back
+    to the process that awaits it with its real message (:func:`portable`)."""
     from traci_control.simulation import run
 
-    return run(spec)
+    try:
+        return run(spec)
+    except Exception as exc:
+        travelling = portable(exc)
+        if travelling is exc:
+            raise
+        raise travelling from exc
+
+
+def portable(exc: Exception) -> Exception:
+    """``exc`` itself if it pickles, else a WorkerError with its type and message (the
+    worker's traceback, the original's included, comes along as text)."""
+    try:
+        pickle.loads(pickle.dumps(exc))
+    except Exception:
+        return WorkerError(f"{type(exc).__module__}.{type(exc).__name__}: {exc}")
+    return exc

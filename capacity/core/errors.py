@@ -21,3 +21,8 @@ class SafetyViolation(Exception):
 class OperationalFailure(Exception):
     """A run that cannot go on although nothing unsafe happened (a deadlock, trains stalled):
     its timetable does not work, so its headway fails; not a fault of the tool."""
+
+
+class WorkerError(RuntimeError):
+    """A run's error that could not travel back from its worker process as itself (libsumo's
+    exceptions hold SWIG objects, which do not pickle): its type and message, as text."""

@@ -110,6 +110,10 @@ def stock_from_config(config: StockConfig) -> RollingStock:
     stock = BUILT_IN_STOCK[config.name](
         length_m=given.pop("length_m", None),
         service_decel_mps2=given.pop("service_decel_mps2", None))
+    emergency = given.get("emergency_decel_mps2", stock.emergency_decel_mps2)
+    if config.guaranteed_decel_mps2 is None and stock.guaranteed_decel_mps2 is not None:
+        # a library train braking weaker in an emergency guarantees no more than that
+        given["guaranteed_decel_mps2"] = min(stock.guaranteed_decel_mps2, emergency)
     return _with_etcs(dataclasses.replace(stock, **given), config)
 
 
