@@ -206,11 +206,19 @@ def line_and_trains(draw: st.DrawFn) -> tuple[FixedBlock, list[tuple[float, floa
 def test_ma_is_a_signal_not_behind_the_front(
     case: tuple[FixedBlock, list[tuple[float, float]]],
 ) -> None:
-    """Every MA is a signal (or inf) at or ahead of the train's front."""
+    """Every MA is a signal (or inf) at or ahead of the train's front -- or, for a train
+    before the first signal behind one whose tail is still there, that train's tail (it
+    runs on sight: no block there)."""
     scheme, trains = case
-    for (front_m, _), ma_m in zip(trains, authorities(scheme, trains), strict=True):
+    first = scheme.boundaries_m[0]
+    leaders = [None, *trains[:-1]]
+    for (front_m, _), leader, ma_m in zip(trains, leaders, authorities(scheme, trains),
+                                          strict=True):
         assert ma_m >= front_m
-        assert ma_m == INF or ma_m in scheme.boundaries_m
+        if leader is not None and front_m < first and leader[1] < first:
+            assert ma_m == min(leader[1], first)
+        else:
+            assert ma_m == INF or ma_m in scheme.boundaries_m
 
 
 @given(line_and_trains())
@@ -224,10 +232,12 @@ def test_follower_ma_never_beyond_the_leader_tail(
     """
     scheme, trains = case
     ma = authorities(scheme, trains)
-    for (_, leader_tail_m), ma_m in zip(trains, ma[1:], strict=False):
+    for (_, leader_tail_m), (front_m, _), ma_m in zip(trains, trains[1:], ma[1:], strict=False):
         entrance_m = tail_block_entrance_m(scheme.boundaries_m, leader_tail_m)
         if entrance_m is not None:
             assert ma_m <= entrance_m <= leader_tail_m
+        elif front_m < scheme.boundaries_m[0] and leader_tail_m < scheme.boundaries_m[0]:
+            assert ma_m <= leader_tail_m  # both on the approach: on sight
 
 
 @given(line_and_trains())

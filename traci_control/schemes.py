@@ -14,7 +14,10 @@ Fixed block (cab-signal aspect model, documented in docs/models/signalling.md):
     blocks beyond its own (its aspect horizon): if the first occupied block beyond block i
     is block k, its MA is ``b_min(k, i+N)``, the entrance of the first occupied block or
     the end of the horizon, whichever comes first.  Blocks beyond the last signal are
-    never occupied (the exit track).
+    never occupied (the exit track);
+  * the track before the first signal is no block either: a train there behind another
+    train still there runs on sight, its MA that train's tail (a user network's first
+    station may stand before its first signal; the generated lines insert trains beyond it).
 Moving block, worst-case SBD: the MA is the tail of the train ahead minus a margin; the
 follower's on-board model (capacity.braking.onboard.SbdSupervisionModel) keeps the IEEE 1698
 worst-case SBD inside it.
@@ -112,5 +115,11 @@ class FixedBlock:
         first_occ = np.where(held, own, first_occ)
         limit = np.minimum(first_occ, own + self.aspects)
         limit = np.minimum(limit, len(self._edges) - 1)
-        authorities: FloatArray = self._edges[limit]
+        authorities: FloatArray = self._edges[limit].copy()
+        # Before the first signal there is no block (a user network's first station may
+        # stand there): a follower there behind a train still there runs on sight, to its tail.
+        on_sight = np.zeros(len(own), dtype=bool)
+        on_sight[1:] = (own[1:] == 0) & (self.block_index(tails_m[:-1]) == 0)
+        authorities[on_sight] = np.minimum(authorities[on_sight],
+                                           tails_m[np.flatnonzero(on_sight) - 1])
         return authorities

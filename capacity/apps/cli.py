@@ -1,10 +1,12 @@
-"""``capacity`` command line: run, validate, results (capacity studies), sbd (SBD), ptc and etcs.
+"""``capacity`` command line: run, validate, results (capacity studies), import-osm, sbd, ptc, etcs.
 
 ``capacity run [STUDY] [--out DIR] [--jobs N | --dask ADDRESS] [--force]`` runs a study
 (capacity.apps.study_run), resuming from the runs a previous invocation finished;
 ``capacity validate STUDY`` checks it without running; ``capacity results OUT`` prints a
-finished study's summary again; ``capacity sbd CONFIG.toml [--json] [--plot FILE.png]`` computes
-the statistical safe braking distance of Thurston ch. 5-7 (``capacity.study.sbd_config``);
+finished study's summary again; ``capacity import-osm FILE --out FOLDER [--line NAME]`` turns
+an OSM file into a user-network folder (networks.osm_import);
+``capacity sbd CONFIG.toml [--json] [--plot FILE.png]`` computes the statistical safe braking
+distance of Thurston ch. 5-7 (``capacity.study.sbd_config``);
 ``capacity ptc CASE.toml [--json] [--plot FILE.png]`` predicts a freight train's PTC penalty and
 emergency braking and the enforcement decisions, TTCI PBEA v3.3 (``capacity.apps.ptc_case``);
 ``capacity etcs CASE.toml [--json] [--curve] [--plot FILE.png]`` computes the ETCS permitted
@@ -44,6 +46,7 @@ from capacity.study.axes import describe_study, sweep_points
 from capacity.study.load import QUICKSTART, load_study
 from capacity.study.sbd_config import load_sbd_study
 from capacity.study.schema import Study
+from networks.osm_import import import_osm
 
 
 def _parser() -> argparse.ArgumentParser:
@@ -58,6 +61,12 @@ def _parser() -> argparse.ArgumentParser:
     run.add_argument("--force", action="store_true", help="redo runs that already finished")
     validate = sub.add_parser("validate", help="check a study file without running it")
     validate.add_argument("study", type=Path)
+    osm = sub.add_parser("import-osm", help="an OSM file to a user-network folder: the net, "
+                         "its stops and a line.toml and a study per line it finds")
+    osm.add_argument("osm", type=Path, help="the OSM file (.osm, .osm.xml, .osm.gz)")
+    osm.add_argument("--out", type=Path, required=True, help="the folder to write")
+    osm.add_argument("--line", action="append", default=[], metavar="NAME",
+                     help="import only this line (its ref, e.g. S42, or name); repeatable")
     results = sub.add_parser("results", help="print a finished study's summary again")
     results.add_argument("out", type=Path, help="the study's output folder")
     sbd = sub.add_parser("sbd", help="statistical safe braking distance (Thurston ch. 5-7)")
@@ -142,6 +151,22 @@ def _warn(path: Path, study: Study) -> None:
     """The study's warnings (capacity.run.plans.sbd_warnings), one line each on stderr."""
     for warning in sbd_warnings(study):
         print(f"warning: {path}: {warning}", file=sys.stderr)
+
+
+def _import_osm(args: argparse.Namespace) -> int:
+    """``capacity import-osm``: netconvert the OSM file, then a line.toml and a study per
+    line of its ptLines (networks.osm_import); the lines it wrote, one paragraph each."""
+    path: Path = args.osm
+    if not path.is_file():
+        raise StudyError(str(path), "", "no such file")
+    try:
+        lines = import_osm(path, args.out, tuple(args.line))
+    except ValueError as exc:
+        raise StudyError(str(path), "", str(exc)) from None
+    for line in lines:
+        print(line.summary())
+        print(f"    study: {args.out / (line.slug + '.study.toml')}")
+    return 0
 
 
 def _results(args: argparse.Namespace) -> int:
@@ -231,6 +256,6 @@ def _etcs(args: argparse.Namespace) -> int:
     return 0
 
 
-_COMMANDS = {"validate": _validate, "results": _results, "sbd": _sbd_command,
-             "ptc": _ptc, "etcs": _etcs}
+_COMMANDS = {"validate": _validate, "import-osm": _import_osm, "results": _results,
+             "sbd": _sbd_command, "ptc": _ptc, "etcs": _etcs}
 
