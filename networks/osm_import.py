@@ -114,6 +114,8 @@ def import_osm(osm_file: Path, out: Path, only: Sequence[str] = ()) -> list[Impo
         tmp = Path(tmp_name)
         _netconvert(osm_file, tmp)
         net = sumolib.net.readNet(str(tmp / NET_FILE))
+        if not ((tmp / STOPS_FILE).is_file() and (tmp / PTLINES_FILE).is_file()):
+            raise ValueError("netconvert found no public-transport line or stop in it")
         stops = read_stops(net, tmp / STOPS_FILE)
         groups = _groups(tmp / PTLINES_FILE, only)
         lines = [line for key, ptlines in groups.items()

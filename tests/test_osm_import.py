@@ -43,6 +43,7 @@ def test_a_line_both_ways_over_shared_track(tmp_path: Path) -> None:
     assert code == 0 and "LRV of Thurston 2012" in err  # the EMU borrows the LRV's values
 
 
+@pytest.mark.filterwarnings("ignore:Glyph .* missing from font")  # its stations' names
 def test_a_one_way_import_runs_one_direction(tmp_path: Path) -> None:
     """single_way: the import leaves the line's one way one-way, both ptLines on it the same
     way, and no signals: up alone, moving block only; it runs, no collision, no overrun."""

@@ -24,7 +24,7 @@ from dataclasses import dataclass, fields
 from capacity.braking.ieee1698 import Ieee1698Parameters
 from capacity.model.stock import RollingStock
 
-__all__ = ["LRV_DEFAULT", "TrainSbd", "train_sbd"]
+__all__ = ["LRV_DEFAULT", "PARAMETERS", "STUDY", "TRAIN", "TrainSbd", "train_sbd"]
 
 LRV_DEFAULT = "IEEE 1698 default: the LRV's (Thurston 2012 §3.2)"
 OWN_DEFAULT = "the LRV's own (Thurston 2012 §3.2)"
