@@ -168,12 +168,17 @@ def _highest_speed_mps(edges: list[Any]) -> float:
 
 
 def _vclass(net_file: Path, edges: list[Any]) -> str:
-    """The first rail vehicle class every route lane allows."""
+    """The first rail vehicle class every route lane allows; else ValueError naming the
+    route edges that forbid the class most of them allow."""
+    forbidding = {c: [e.getID() for e in edges if not all(lane.allows(c) for lane in e.getLanes())]
+                  for c in RAIL_CLASSES}
     for vclass in RAIL_CLASSES:
-        if all(lane.allows(vclass) for e in edges for lane in e.getLanes()):
+        if not forbidding[vclass]:
             return vclass
-    raise ValueError(f"{net_file.name}: no rail vehicle class {list(RAIL_CLASSES)} is allowed "
-                     "on every route edge")
+    best = min(RAIL_CLASSES, key=lambda c: len(forbidding[c]))
+    raise ValueError(f"{net_file.name}: no rail vehicle class is allowed on every route edge: "
+                     f"edge(s) {forbidding[best][:3]} forbid {best!r}, which the other route "
+                     "edges allow")
 
 
 def _digest(paths: tuple[Path, ...], description: Mapping[str, Any]) -> str:

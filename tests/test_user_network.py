@@ -103,3 +103,27 @@ def test_user_line_without_mas_takes_the_highest_route_speed() -> None:
     """Without mas_mps the line speed is the fastest lane on its routes."""
     line = load_user_line(EXAMPLE_FOLDER, _description(mas_mps=None))
     assert line.mas_mps == pytest.approx(MAS_MPS, abs=1e-6)
+
+
+def test_a_route_through_a_lane_that_forbids_the_train_names_the_edge(tmp_path: Path) -> None:
+    """Two edges built by netconvert, ``ab`` for rail only and ``bc`` for trams only: no rail
+    class is allowed on the whole route, and the error names the edge that forbids the class
+    the rest of the route allows."""
+    import subprocess
+
+    import sumolib
+
+    (tmp_path / "n.nod.xml").write_text(
+        '<nodes><node id="a" x="0" y="0"/><node id="b" x="500" y="0"/>'
+        '<node id="c" x="1000" y="0"/></nodes>', encoding="utf-8")
+    (tmp_path / "e.edg.xml").write_text(
+        '<edges><edge id="ab" from="a" to="b" allow="rail" speed="20"/>'
+        '<edge id="bc" from="b" to="c" allow="tram" speed="20"/></edges>', encoding="utf-8")
+    subprocess.run([sumolib.checkBinary("netconvert"), "-n", str(tmp_path / "n.nod.xml"),
+                    "-e", str(tmp_path / "e.edg.xml"), "-o", str(tmp_path / "mixed.net.xml")],
+                   check=True, capture_output=True)
+    (tmp_path / "mixed.add.xml").write_text("<additional/>", encoding="utf-8")
+    description = {"net_file": "mixed.net.xml", "additional_file": "mixed.add.xml",
+                   "directions": {"up": {"route": ["ab", "bc"]}}}
+    with pytest.raises(ValueError, match=r"edge\(s\) \['bc'\] forbid 'rail', which the other"):
+        load_user_line(tmp_path, description)
