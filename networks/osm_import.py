@@ -1,17 +1,18 @@
 """An OSM file to a user-network folder in one step (``capacity import-osm``).
 
 1. **netconvert** (SUMO's own OSM import) with the railway options of SUMO's own OSM railway
-   tests (``OSM_OPTIONS``): topology repair (``--railway.topology.repair``: disconnected
-   tracks joined, tracks both ways where OSM's ways say so), OSM's rail signals as
-   ``rail_signal`` nodes (netconvert's default), junction-internal lanes (its default too),
-   the stops (``--ptstop-output``, trainStops) and the public-transport lines
+   tests (``OSM_OPTIONS``): topology repair (``--railway.topology.repair``: track made
+   bidirectional where the public-transport lines' stops, switches approached both ways and
+   buffer stops need it to connect: netconvert's NBRailwayTopologyAnalyzer), OSM's rail
+   signals as ``rail_signal`` nodes (netconvert's default), junction-internal lanes (its
+   default too), the stops (``--ptstop-output``, trainStops) and the public-transport lines
    (``--ptline-output``): ``net.net.xml``, ``stops.add.xml`` and ``ptlines.xml``.
 2. **Lines.** The ptLines are grouped by their ``line`` (the route's ``ref``, else its name):
    the first two of a group are its ``up`` and ``down`` directions; a line with one ptLine runs
    ``down`` the other way over the same tracks where every edge has a bidi partner
    (networks.ptlines.reversed_line), else ``up`` alone; a ``down`` over any of ``up``'s edges
-   the same way (a line the import left one-way) is left out.  Each ptLine becomes a runnable route
-   by networks.ptlines.ptline_route (gaps bridged on the net, rings cut, stops placed); a
+   the same way (a line the import left one-way) is left out.  Each ptLine becomes a runnable
+   route by networks.ptlines.ptline_route (gaps bridged on the net, rings cut, stops placed); a
    direction that keeps no stop, or whose route cannot be made, is left out and said so.
 3. **Files**, per line: ``<line>.line.toml`` (networks.user, the folder's net and stops) and
    ``<line>.study.toml``, a small study of it both ways (fixed block on the net's signals and
