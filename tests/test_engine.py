@@ -102,13 +102,13 @@ def test_results_command_prints_the_summary(reference: Path) -> None:
 
 
 def _interrupt(proc: subprocess.Popen[str]) -> str:
-    """Ctrl-C, again every 10 s until the process ends (seen on a loaded CI machine: a first
-    SIGINT that never became a KeyboardInterrupt, the study then running to its end); its
-    stderr."""
-    for _ in range(12):
+    """Ctrl-C, again every 3 s until the process ends (seen on a loaded CI machine: a first
+    SIGINT that never became a KeyboardInterrupt; retried only every 10 s, the study then ran
+    to its end, in 2 of 5 CI runs on 2026-12-18); its stderr."""
+    for _ in range(40):
         proc.send_signal(signal.SIGINT)
         try:
-            return proc.communicate(timeout=10)[1]
+            return proc.communicate(timeout=3)[1]
         except subprocess.TimeoutExpired:
             continue
     return proc.communicate(timeout=60)[1]
