@@ -145,11 +145,9 @@ def _netconvert(osm_file: Path, out: Path) -> None:
 
 def _groups(ptlines_file: Path, only: Sequence[str]) -> dict[str, list[PtLine]]:
     """The ptLines by line (``line`` ref, else name), file order; only the ``only`` ones."""
-    refs = {str(p.id): str(p.getAttributeSecure("line", "")) for p in
-            sumolib.xml.parse(str(ptlines_file), "ptLine")}
     groups: dict[str, list[PtLine]] = {}
     for ptline in read_ptlines(ptlines_file):
-        key = refs.get(ptline.ptline_id) or ptline.name or ptline.ptline_id
+        key = ptline.line or ptline.name or ptline.ptline_id
         if not only or key in only or ptline.name in only:
             groups.setdefault(key, []).append(ptline)
     return groups

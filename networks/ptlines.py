@@ -56,13 +56,15 @@ _IDS_PER_LINE: Final = 4
 
 @dataclass(frozen=True, slots=True)
 class PtLine:
-    """One ``<ptLine>``: its id, name, vehicle class, written route and stops."""
+    """One ``<ptLine>``: its id, name, vehicle class, written route and stops, and its
+    ``line`` (the OSM route's ref, "" if none)."""
 
     ptline_id: str
     name: str
     vclass: str
     route: tuple[str, ...]
     stops: tuple[str, ...]
+    line: str = ""
 
 
 @dataclass(frozen=True, slots=True)
@@ -98,6 +100,7 @@ def read_ptlines(path: Path) -> tuple[PtLine, ...]:
             str(line.getAttributeSecure("vClass", "rail")),
             tuple(str(line.getChild("route")[0].edges).split()),
             tuple(str(c.id) for c in line.getChildList() if c.name in STOP_ELEMENTS),
+            str(line.getAttributeSecure("line", "")),
         )
         for line in sumolib.xml.parse(str(path), "ptLine")
     )
