@@ -44,10 +44,12 @@ __all__ = [
     "Stop",
     "line_through",
     "line_toml",
+    "path_between",
     "ptline_route",
     "read_ptlines",
     "read_stops",
     "reversed_line",
+    "route_length_m",
 ]
 
 _REVERSAL_PENALTY_M: Final = 1e9  # sumolib's reversalPenalty: reversing only as a last resort
@@ -120,11 +122,12 @@ def read_stops(net: Any, path: Path) -> dict[str, Stop]:
     return stops
 
 
-def _length_m(net: Any, edges: Iterable[str]) -> float:
+def route_length_m(net: Any, edges: Iterable[str]) -> float:
+    """The length of the edges, end to end (a net without internal lanes: the whole route)."""
     return sum(float(net.getEdge(e).getLength()) for e in edges)
 
 
-def _path(net: Any, from_edge: str, to_edge: str, vclass: str) -> tuple[str, ...] | None:
+def path_between(net: Any, from_edge: str, to_edge: str, vclass: str) -> tuple[str, ...] | None:
     """Shortest path from one edge to another (both included), None if none without reversing."""
     path, _ = net.getShortestPath(
         net.getEdge(from_edge), net.getEdge(to_edge), vClass=vclass,
@@ -139,7 +142,7 @@ def _joined(net: Any, edges: Sequence[str], vclass: str) -> list[list[str]]:
     """Rule 1: the route's drivable parts, each step bridged by the shortest path if it can be."""
     parts = [[edges[0]]]
     for edge in edges[1:]:
-        bridge = _path(net, parts[-1][-1], edge, vclass)
+        bridge = path_between(net, parts[-1][-1], edge, vclass)
         if bridge is None:
             parts.append([edge])
         else:
@@ -176,15 +179,16 @@ class _Placing:
     def detour(self, stop: Stop) -> bool:
         """Rule 3b: the shortest way off the route at i to the stop and back onto it at j > i."""
         start = self.position(self.stops[-1])[0] if self.stops else 0
-        into = {i: _path(self.net, self.route[i], stop.edge_id, self.vclass)
+        into = {i: path_between(self.net, self.route[i], stop.edge_id, self.vclass)
                 for i in range(start, len(self.route) - 1)}
-        out_of = {j: _path(self.net, stop.edge_id, self.route[j], self.vclass)
+        out_of = {j: path_between(self.net, stop.edge_id, self.route[j], self.vclass)
                   for j in range(start + 1, len(self.route))}
         routes = [[*self.route[:i], *p_in, *p_out[1:], *self.route[j + 1:]]
                   for i, p_in in into.items() for j, p_out in out_of.items()
                   if p_in is not None and p_out is not None and j > i]
         routes = [r for r in routes if len(set(r)) == len(r)]
-        return bool(routes) and self.placed(stop, min(routes, key=lambda r: _length_m(self.net, r)))
+        return bool(routes) and self.placed(
+            stop, min(routes, key=lambda r: route_length_m(self.net, r)))
 
     def namesake(self, stop: Stop, stops: Mapping[str, Stop]) -> bool:
         """Rule 3c: the nearest stop of the same name on the route beyond the last placed one."""
@@ -194,10 +198,10 @@ class _Placing:
     def extend(self, stop: Stop, first: bool, last: bool) -> bool:
         """Rule 3d: the route extended back to the first stop, or on to the last one."""
         if first and not self.stops:
-            path = _path(self.net, stop.edge_id, self.route[0], self.vclass)
+            path = path_between(self.net, stop.edge_id, self.route[0], self.vclass)
             return path is not None and self.placed(stop, [*path[:-1], *self.route])
         if last:
-            path = _path(self.net, self.route[-1], stop.edge_id, self.vclass)
+            path = path_between(self.net, self.route[-1], stop.edge_id, self.vclass)
             return path is not None and self.placed(stop, [*self.route, *path[1:]])
         return False
 
@@ -223,7 +227,7 @@ def _with_entry(
 ) -> list[str]:
     """Rule 4: edges prepended while the first stop has less than ``entry_m`` behind it."""
     while first is not None:
-        behind_m = _length_m(net, route[: route.index(first.edge_id)]) + first.end_m
+        behind_m = route_length_m(net, route[: route.index(first.edge_id)]) + first.end_m
         if behind_m >= entry_m:
             break
         edge = net.getEdge(route[0])
@@ -264,7 +268,7 @@ def ptline_route(
             raise ValueError(f"ptLine {line.ptline_id}: its ring breaks at {parts[1][0]}")
         edges = parts[0][:-1]
     else:
-        edges = max(parts, key=lambda p: _length_m(net, p))
+        edges = max(parts, key=lambda p: route_length_m(net, p))
     wanted = [s for k, s in enumerate(line.stops) if s in stops and s not in line.stops[:k]]
     route, placed, skipped = _placed(net, stops, edges, wanted, vclass, extend=not ring)
     skipped += [s for s in line.stops if s not in stops]
@@ -272,7 +276,7 @@ def ptline_route(
         route = _cut_ring(net, route, placed[0], placed[-1])
     elif entry_m > 0.0:
         route = _with_entry(net, route, placed[0] if placed else None, entry_m, vclass)
-    return LineRoute(tuple(route), tuple(s.stop_id for s in placed), _length_m(net, route),
+    return LineRoute(tuple(route), tuple(s.stop_id for s in placed), route_length_m(net, route),
                      tuple(skipped))
 
 
@@ -291,7 +295,8 @@ def reversed_line(
     state = _Placing(net, vclass, route)
     for stop_id in reversed(line.stops):
         state.namesake(stops[stop_id], stops)
-    return LineRoute(tuple(route), tuple(s.stop_id for s in state.stops), _length_m(net, route))
+    return LineRoute(tuple(route), tuple(s.stop_id for s in state.stops),
+                     route_length_m(net, route))
 
 
 def line_through(
@@ -302,11 +307,11 @@ def line_through(
     via = [first_edge, *(stops[s].edge_id for s in stop_ids), last_edge]
     route = [first_edge]
     for edge in via[1:]:
-        path = _path(net, route[-1], edge, vclass)
+        path = path_between(net, route[-1], edge, vclass)
         if path is None:
             raise ValueError(f"no {vclass} route from {route[-1]} to {edge}")
         route.extend(path[1:])
-    return LineRoute(tuple(route), tuple(stop_ids), _length_m(net, route))
+    return LineRoute(tuple(route), tuple(stop_ids), route_length_m(net, route))
 
 
 def _toml_ids(key: str, ids: Sequence[str]) -> str:

@@ -14,6 +14,19 @@ study may give the same description as a table instead of the file::
     stops = ["up_st01", "up_st02", "up_st03"]        # optional: trainStops served, running order
     dwell_s = [30.0, 30.0, 30.0]            # optional, one per stop (else the study's dwell)
 
+Instead of ``directions``, a folder with netconvert's public-transport lines (``--ptline-output``)
+may name the lines to run::
+
+    ptlines_file = "ptlines.xml"            # optional: ptlines.xml
+    lines = ["RE 70"]                       # the ptLines' line refs (or names)
+
+Each line's directions are derived from its ptLines by networks.ptline_lines (broken routes
+bridged on the net, rings cut, stops placed, a direction with no ptLine of its own run over
+the other's track the other way where the net allows); one line runs as ``up`` and ``down``,
+several as ``<line>_up``, ``<line>_down`` (the line's ref with other characters as ``_``).
+What the derivation left out or guessed is in ``UserLine.notes``, which ``validate`` and ``run``
+print and the report lists.
+
 Nothing is built: ``user_network`` references the files in place (no netconvert), and
 ``networks.trackdb.track_database`` derives each direction's track database from them. Every
 route edge must have one lane (one track per direction). The trains' SUMO vehicle class is the
@@ -38,10 +51,13 @@ from collections.abc import Mapping
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Final
+from xml.sax import SAXException
 
 import sumolib
 
 from networks.build import BuiltNetwork
+from networks.ptline_lines import DerivedLine, derived_line, ptline_groups
+from networks.ptlines import read_stops
 from networks.track_graph import RAIL_CLASSES
 from networks.trackdb import track_database
 
@@ -56,7 +72,9 @@ __all__ = [
 
 LINE_FILE: Final = "line.toml"
 EXAMPLE_FOLDER: Final = Path(__file__).resolve().parent / "example_user_line"
-_TOP_KEYS: Final = frozenset({"name", "net_file", "additional_file", "mas_mps", "directions"})
+_TOP_KEYS: Final = frozenset(
+    {"name", "net_file", "additional_file", "mas_mps", "directions", "ptlines_file", "lines"})
+PTLINES_FILE: Final = "ptlines.xml"
 _DIRECTION_KEYS: Final = frozenset({"route", "stops", "dwell_s"})
 
 
@@ -92,6 +110,7 @@ class UserLine:
     mas_mps: float
     digest: str
     vclass: str = "rail"
+    notes: tuple[str, ...] = ()  # what deriving the directions from ptLines left out or guessed
 
     def __post_init__(self) -> None:
         names = [d.name for d in self.directions]
@@ -153,9 +172,9 @@ def _file(folder: Path, where: str, value: object, default: str) -> Path:
     return path.resolve()
 
 
-def _route_edges(net_file: Path, directions: tuple[UserDirection, ...]) -> list[Any]:
+def _route_edges(sumo_net: Any, net_file: Path, directions: tuple[UserDirection, ...]
+                 ) -> list[Any]:
     """The sumolib edges of every route (ValueError naming those the network lacks)."""
-    sumo_net = sumolib.net.readNet(str(net_file))
     edges = sorted({e for d in directions for e in d.route})
     missing = [e for e in edges if not sumo_net.hasEdge(e)]
     if missing:
@@ -213,19 +232,66 @@ def load_user_line(folder: Path, description: Mapping[str, Any] | None = None) -
     add_file = _file(
         folder, f"{source}: additional_file", description.get("additional_file"), f"{name}.add.xml"
     )
-    tables = description.get("directions")
-    if not isinstance(tables, Mapping) or not tables:
-        raise _fail(f"{source}: directions", "needs one table per running direction")
-    directions = tuple(_direction(f"{source}: directions.{d}", d, t) for d, t in tables.items())
+    sumo_net = sumolib.net.readNet(str(net_file))
+    if "lines" in description:
+        ptlines_file = _file(folder, f"{source}: ptlines_file", description.get("ptlines_file"),
+                             PTLINES_FILE)
+        directions, notes = _from_ptlines(source, description, sumo_net, add_file, ptlines_file)
+        files: tuple[Path, ...] = (net_file, add_file, ptlines_file)
+    else:
+        directions, notes, files = _written(source, description), (), (net_file, add_file)
     mas = description.get("mas_mps")
     if mas is not None and not (_is_number(mas) and mas > 0):
         raise _fail(f"{source}: mas_mps", "must be a positive speed in m/s")
-    edges = _route_edges(net_file, directions)
+    edges = _route_edges(sumo_net, net_file, directions)
     mas_mps = float(mas) if mas is not None else _highest_speed_mps(edges)
-    digest = _digest((net_file, add_file), description)
-    return UserLine(
-        name, net_file, add_file, directions, mas_mps, digest, _vclass(net_file, edges)
-    )
+    return UserLine(name, net_file, add_file, directions, mas_mps, _digest(files, description),
+                    _vclass(net_file, edges), notes)
+
+
+def _written(source: str, description: Mapping[str, Any]) -> tuple[UserDirection, ...]:
+    """The ``[directions]`` tables as written."""
+    if "ptlines_file" in description:
+        raise _fail(f"{source}: ptlines_file", "needs lines (the ptLines' line refs to run)")
+    tables = description.get("directions")
+    if not isinstance(tables, Mapping) or not tables:
+        raise _fail(f"{source}: directions", "needs one table per running direction (or give "
+                    "lines and ptlines_file)")
+    return tuple(_direction(f"{source}: directions.{d}", d, t) for d, t in tables.items())
+
+
+def _from_ptlines(source: str, description: Mapping[str, Any], sumo_net: Any, add_file: Path,
+                  ptlines_file: Path) -> tuple[tuple[UserDirection, ...], tuple[str, ...]]:
+    """The directions of the ``lines`` named, derived from their ptLines, and the notes."""
+    if "directions" in description:
+        raise _fail(f"{source}: lines", "give lines or directions, not both")
+    wanted = _ids(f"{source}: lines", description["lines"])
+    try:
+        stops = read_stops(sumo_net, add_file)
+        groups = ptline_groups(ptlines_file)
+    except (OSError, ValueError, KeyError, AttributeError, SAXException) as exc:
+        raise _fail(f"{ptlines_file.name}", f"not a ptLine file of this net ({exc})") from None
+    lines = []
+    for name in wanted:
+        key = next((k for k, g in groups.items() if name == k or name in (p.name for p in g)),
+                   None)
+        if key is None:
+            raise _fail(f"{source}: lines", f"{name!r} is not a line of {ptlines_file.name}: "
+                        f"it has {', '.join(sorted(groups)) or 'none'}")
+        line = derived_line(sumo_net, stops, key, groups[key])
+        if line is None:
+            raise _fail(f"{source}: lines", f"{name!r}: no ptLine of it makes a route with a "
+                        "stop on this net")
+        lines.append(line)
+    return _directions_of(lines), tuple(
+        f"{line.slug}: {note}" for line in lines for note in line.notes)
+
+
+def _directions_of(lines: list[DerivedLine]) -> tuple[UserDirection, ...]:
+    """One line's directions as up, down; several lines' as <slug>_up, <slug>_down."""
+    return tuple(
+        UserDirection(d if len(lines) == 1 else f"{line.slug}_{d}", r.route, r.stops)
+        for line in lines for d, r in line.directions.items())
 
 
 def user_network(line: UserLine, *, check: bool = True) -> BuiltNetwork:

@@ -48,7 +48,7 @@ def test_a_one_way_import_runs_one_direction(tmp_path: Path) -> None:
     """single_way: the import leaves the line's one way one-way, both ptLines on it the same
     way, and no signals: up alone, moving block only; it runs, no collision, no overrun."""
     code, out, _ = _cli("import-osm", OSM / "single_way" / "osm.xml", "--out", tmp_path)
-    assert code == 0 and "down: left out, it runs the same way as up" in out
+    assert code == 0 and "left out: it runs the same way as up over the same edges" in out
     study = tmp_path / "1.study.toml"
     assert 'directions = ["up"]' in study.read_text(encoding="utf-8")
     code, _, _ = _cli("run", study, "--out", tmp_path / "out", "--jobs", "1")

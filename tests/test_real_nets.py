@@ -1,10 +1,11 @@
 """Real OSM-derived nets (tests/data/nets) as user networks, both directions of one line each.
 
-Each net's line.toml is derived from its ptlines.xml by tests/real_lines.py (networks.ptlines);
-these tests check the rules on the nets that need them (a route broken as the import wrote it,
-a ring, a stop off the route, a stop on a loop track), that the files are what the rules give,
-and that both directions' track databases derive. The nets have no junction-internal lanes, so
-route lengths are sums of edge lengths (netconvert's 2-decimal lengths).
+Each net's line.toml names a line of its ptlines.xml and nothing else: the directions are derived
+by networks.ptline_lines (networks.ptlines' rules); these tests check the rules on the nets that
+need them (a route broken as the import wrote it, a ring, a stop off the route, a stop on a loop
+track, a line the import left one-way), and that both directions' track databases derive. The
+nets have no junction-internal lanes, so route lengths are sums of edge lengths (netconvert's
+2-decimal lengths).
 """
 
 from __future__ import annotations
@@ -15,7 +16,6 @@ from typing import Any
 
 import pytest
 import sumolib
-from real_lines import NETS, RECIPES, line_text
 
 from capacity.model.stock import emu
 from capacity_cli import main
@@ -25,7 +25,8 @@ from networks.trackdb import track_database
 from networks.user import load_user_line, user_network
 from traci_control.routes import vtype_xml, write_route_file
 
-NAMES = list(RECIPES)
+NETS = Path(__file__).resolve().parent / "data" / "nets"
+NAMES = ["RE70", "brockenbahn", "jena_tram", "s42_ring"]
 
 
 @cache
@@ -82,10 +83,29 @@ def test_a_ring_is_one_lap_cut_between_its_last_stop_and_its_first() -> None:
     assert [stops[s].name for s in down.stops] == names[::-1]
 
 
-@pytest.mark.parametrize("name", NAMES)
-def test_line_files_are_what_the_ptlines_give(name: str) -> None:
-    """tests/data/nets/<name>/line.toml is exactly what tests/real_lines.py derives."""
-    assert (NETS / name / "line.toml").read_text(encoding="utf-8") == line_text(name)
+def test_a_line_left_one_way_runs_back_over_its_track_both_ways() -> None:
+    """Brockenbahn: of line HSB's two ptLines the Harzquerbahn keeps no stop in the cut-out and
+    the Brockenbahn runs one way only up to Schierke; down runs back from the end of up's track
+    both ways (-1238028805#0/#1 reversed) to Schierke's main-track platform, and the notes say
+    all of it."""
+    line = load_user_line(NETS / "brockenbahn")
+    down = next(d for d in line.directions if d.name == "down")
+    assert down.route == ("1238028805#0", "1238028805#1", "1238028805#2", "1238028805#3")
+    assert down.stops == ("1422731752",)
+    assert len(line.notes) == 3 and "4557453 (Harzquerbahn) left out" in line.notes[0]
+    assert "346 m back from up's track both ways to Schierke" in line.notes[2]
+
+
+def test_a_named_line_that_is_not_in_the_ptlines_is_refused(tmp_path: Path) -> None:
+    """``lines = ["S5"]`` on RE70's folder names the line and the lines the file has."""
+    for f in ("net.net.xml", "stops.add.xml", "ptlines.xml"):
+        (tmp_path / f).write_bytes((NETS / "RE70" / f).read_bytes())
+    (tmp_path / "line.toml").write_text(
+        'net_file = "net.net.xml"\nadditional_file = "stops.add.xml"\nlines = ["S5"]\n',
+        encoding="utf-8")
+    with pytest.raises(ValueError, match=r"line.toml: lines: 'S5' is not a line of "
+                                         r"ptlines.xml: it has RE 70"):
+        load_user_line(tmp_path)
 
 
 # (stations, route length m, first stop m) per direction; lengths are the edge sums of line.toml
@@ -93,7 +113,7 @@ GOLDEN = {
     ("RE70", "up"): (["Oberstaufen"], 1403.26, 971.57 + 151.43),
     ("RE70", "down"): (["Oberstaufen"], 987.99, 184.03 + 151.07),
     ("brockenbahn", "up"): (["Schierke"], 5469.99, 5469.99 - 153.12 - 5.98 - 29.39),
-    ("brockenbahn", "down"): (["Schierke"], 407.93, 153.12 + 5.98 + 27.97 + 158.52),
+    ("brockenbahn", "down"): (["Schierke"], 345.59, 153.12 + 5.98 + 27.97 + 158.52),
     ("jena_tram", "up"): (["Freizeitbad", "Winzerla"], 1183.51, 115.85),
     ("jena_tram", "down"): (["Winzerla", "Freizeitbad"], 1142.78, 152.54 + 27.89),
 }
@@ -138,6 +158,11 @@ def test_the_trains_take_a_vehicle_class_the_route_lanes_allow(
     *NAMES[:-1], pytest.param(NAMES[-1], marks=pytest.mark.integration),  # s42: ~1 s
 ])
 def test_the_study_on_each_net_validates(name: str, capsys: pytest.CaptureFixture[str]) -> None:
-    """``capacity validate tests/data/nets/<name>/study.toml`` passes (exit 0, "ok")."""
+    """``capacity validate tests/data/nets/<name>/study.toml`` passes (exit 0, "ok") and says
+    what deriving the line from its ptLines guessed."""
     assert main(["validate", str(NETS / name / "study.toml")]) == 0
-    assert ": ok, " in capsys.readouterr().out
+    out, err = capsys.readouterr()
+    assert ": ok, " in out
+    notes = [ln for ln in err.splitlines() if ln.startswith("note: ")]
+    assert len(notes) == len(load_user_line(NETS / name).notes)
+    assert all(": network.folder: " in ln for ln in notes)

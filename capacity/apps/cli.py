@@ -39,7 +39,7 @@ from capacity.core.errors import SafetyViolation, StudyError
 from capacity.output.figures import check_chart_path
 from capacity.output.sbd_parameters import sbd_parameters_frame, sbd_parameters_text
 from capacity.run.executors import Simulate
-from capacity.run.plans import sbd_warnings
+from capacity.run.plans import line_notes, sbd_warnings
 from capacity.run.results import load_table
 from capacity.run.tables import console_table
 from capacity.study.axes import describe_study, sweep_points
@@ -148,9 +148,12 @@ def _validate(args: argparse.Namespace) -> int:
 
 
 def _warn(path: Path, study: Study) -> None:
-    """The study's warnings (capacity.run.plans.sbd_warnings), one line each on stderr."""
+    """The study's warnings (capacity.run.plans.sbd_warnings) and its user line's notes
+    (capacity.run.plans.line_notes), one line each on stderr."""
     for warning in sbd_warnings(study):
         print(f"warning: {path}: {warning}", file=sys.stderr)
+    for note in line_notes(study):
+        print(f"note: {path}: network.folder: {note}", file=sys.stderr)
 
 
 def _import_osm(args: argparse.Namespace) -> int:

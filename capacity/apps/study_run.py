@@ -16,6 +16,7 @@ import tempfile
 import time
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Final
 
 import pandas as pd
 
@@ -27,7 +28,7 @@ from capacity.output.study_outputs import report_schemes, with_occupancy, write_
 from capacity.run.engine import Engine, StudyResult, run_study
 from capacity.run.executors import DaskExecutor, Executor, LocalExecutor, Simulate
 from capacity.run.onboard_models import creep_reach_m
-from capacity.run.plans import corridor_of, network_for, run_spec, sbd_of
+from capacity.run.plans import corridor_of, line_notes, network_for, run_spec, sbd_of
 from capacity.run.results import tables, write_tables
 from capacity.run.spec import SchemePlan
 from capacity.run.store import RunStore
@@ -49,6 +50,10 @@ class Outcome:
     summary: pd.DataFrame
     failed_runs: int
     wall_s: float
+
+
+#: The tables report.html shows after the summary and the charts, in this order.
+REPORT_TABLES: Final = ("line_notes", "sbd_parameters", "sweep", "scan", "runs")
 
 
 def versions() -> str:
@@ -189,6 +194,8 @@ def run(path: Path, study: Study, out_dir: Path, executor: Executor, force: bool
     frames["summary"] = with_occupancy(study, result, frames["summary"], by_point)
     frames["sbd_breakdown"] = sbd_frame(sbd_breakdown(study.network.mas_mps, sbd_of(study)))
     frames["sbd_parameters"] = sbd_parameters_frame(study.train_sbds())
+    if notes := line_notes(study):
+        frames["line_notes"] = pd.DataFrame({"note": notes})
     write_tables(out_dir, frames)
     chart_files = []
     headway_png = _headway_chart(study, result, out_dir)
@@ -200,8 +207,7 @@ def run(path: Path, study: Study, out_dir: Path, executor: Executor, force: bool
     _write_json(out_dir / "metadata.json", _metadata(path, study, result, wall_s))
     seeds = tuple(sorted({p.seed for p in result.points}))
     write_html(out_dir / "report.html", path, study, frames["summary"], chart_files,
-               {name: frames[name] for name in ("sbd_parameters", "sweep", "scan", "runs")
-                if name in frames},
+               {name: frames[name] for name in REPORT_TABLES if name in frames},
                seeds, wall_s)
     return Outcome(frames["summary"], result.failed, wall_s)
 

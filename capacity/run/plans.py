@@ -71,6 +71,13 @@ def user_line_of(study: Study) -> UserLine | None:
     return load_user_line(Path(study.network.folder))
 
 
+def line_notes(study: Study) -> tuple[str, ...]:
+    """What deriving the user line's directions from its ptLines left out or guessed
+    (networks.ptline_lines), for the console and the report; none for a generated line."""
+    line = user_line_of(study)
+    return () if line is None else line.notes
+
+
 def network_for(study: Study, plan: SchemePlan) -> BuiltNetwork:
     """The network a scheme of the study runs on (a user line's files are checked)."""
     line = user_line_of(study)
