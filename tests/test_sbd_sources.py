@@ -101,14 +101,16 @@ def test_the_tram_study_s_sbd_and_blocks_follow_its_braking(tmp_path: Path) -> N
 
 
 def test_validate_warns_of_borrowed_values_and_a_nominal_rate(tmp_path: Path) -> None:
-    """One line each on stderr, exit 0; with its own parameters and a guaranteed rate, none."""
+    """One line each on stderr, exit 0 (the third: the custom train has no traction data);
+    with its own parameters and a guaranteed rate, none."""
     err = io.StringIO()
     with contextlib.redirect_stdout(io.StringIO()), contextlib.redirect_stderr(err):
         assert main(["validate", str(_study(tmp_path))]) == 0
     lines = err.getvalue().splitlines()
-    assert len(lines) == 2 and all(line.startswith("warning: ") for line in lines)
+    assert len(lines) == 3 and all(line.startswith("warning: ") for line in lines)
     assert "from the LRV of Thurston 2012" in lines[0] and "reaction_time_s" in lines[0]
     assert "nominal emergency rate (2.5 m/s²)" in lines[1]
+    assert "no traction data" in lines[2] and "max_accel_mps2 (1.3 m/s²)" in lines[2]
     own = ("guaranteed_decel_mps2 = 2.0\n[sbd]\noverspeed_mps = 0.5\nreaction_time_s = 1.5\n"
            "runaway_time_s = 0.5\npropulsion_removal_s = 0.5\ndead_time_s = 0.3\n"
            "build_up_s = 0.5\nbuild_up_fraction = 0.5\noverhang_m = 2.0\n")

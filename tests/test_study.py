@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from pathlib import Path
 from typing import get_args
@@ -9,6 +10,7 @@ from typing import get_args
 import pytest
 
 from capacity.core.errors import StudyError
+from capacity.core.units import mph_to_mps
 from capacity.model.stock import BUILT_IN_STOCK, RollingStock, lrv
 from capacity.study.load import QUICKSTART, load_study
 from capacity.study.schema import Study
@@ -250,9 +252,13 @@ def test_lrv_is_the_dissertation_train() -> None:
 
 
 def test_emu_is_the_stated_assumption() -> None:
-    """The generic 4-car EMU: 97 m, 1.0 / 0.9 / 1.3 m/s^2, 180 t, 0.9 m/s^2 guaranteed."""
-    assert BUILT_IN_STOCK["emu"]() == RollingStock("emu", 97.0, 1.0, 0.9, 1.3, 180_000.0,
-                                                   guaranteed_decel_mps2=0.9)
+    """The generic 4-car EMU: 97 m, 1.0 / 0.9 / 1.3 m/s^2, 180 t, 0.9 m/s^2 guaranteed; 2 MW
+    at the rail, 1.0 m/s^2 from a stand on level track."""
+    stock = BUILT_IN_STOCK["emu"]()
+    assert dataclasses.replace(stock, traction=None) == RollingStock(
+        "emu", 97.0, 1.0, 0.9, 1.3, 180_000.0, guaranteed_decel_mps2=0.9)
+    assert stock.traction is not None and stock.traction.effort.power_w == 2.0e6
+    assert stock.accel_mps2(0.0) == pytest.approx(1.0, abs=1e-12)
 
 
 def test_manifest_braking_follows_f311_table_f1() -> None:
@@ -275,11 +281,13 @@ def test_manifest_braking_follows_f311_table_f1() -> None:
 @pytest.mark.parametrize("name", ["unit-freight", "unit-aluminum-coal", "manifest-freight",
                                   "intermodal-freight"])
 def test_freight_is_plausible(name: str) -> None:
-    """Freight trains: long, heavy, slow to accelerate, braking 0.2-0.6 m/s^2."""
+    """Freight trains: long, heavy, slow to accelerate (from a stand at most 0.3 m/s^2, the
+    locomotives' adhesion; at 20 mph under 0.1 m/s^2, their power), braking 0.2-0.6 m/s^2."""
     stock = BUILT_IN_STOCK[name]()
     assert 1000 < stock.length_m < 2000
     assert 5e6 < stock.mass_kg < 2e7
-    assert 0.03 < stock.max_accel_mps2 < 0.2
+    assert 0.1 < stock.max_accel_mps2 < 0.3
+    assert 0.03 < stock.accel_mps2(mph_to_mps(20.0)) < 0.1
     assert 0.2 < stock.service_decel_mps2 < stock.emergency_decel_mps2 < 0.6
 
 

@@ -1,7 +1,8 @@
 """The train-control loop: every step, for every train, MA -> permitted speed -> command.
 
 The controller owns the live per-train records (traci_control.live_train).  Each step it
-  1. checks the safety invariants of the step just simulated against what it granted:
+  1. checks the safety invariants of the step just simulated against what it granted
+     (traci_control.step_checks):
      no front beyond the MA, no speed above the permitted speed + tolerance (where the rail
      may limit the brakes, a train over its curve while braking as hard as the rail allows is
      counted in ``brake_limited_steps`` instead);
@@ -13,7 +14,8 @@ The controller owns the live per-train records (traci_control.live_train).  Each
   3. advances each train's operating state machine (traci_control.trains) and works out the
      ceiling its driver keeps to: civil speed limit and station stop;
   4. hands every train to the run's supervision (traci_control.supervision: the on-board
-     model, the adhesion loop, ETCS or PTC freight), which says what to command SUMO;
+     model, the adhesion loop, ETCS or PTC freight), which says what to command SUMO, capped
+     at what the train's traction reaches in the step (traci_control.traction_limit);
   5. while the MA limits a train, tracks the approach's safety margin
      (capacity.run.records.Approach) and counts the time it is held, by the section its MA
      ends on (the bottleneck: ``held_s``).
@@ -24,19 +26,21 @@ from __future__ import annotations
 
 import math
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass, replace
+from dataclasses import replace
 
 import numpy as np
 
 from capacity.braking.onboard import ServiceBrakingModel, line_speed_mps
-from capacity.core.errors import SafetyViolation
 from capacity.model.track import TrackDatabase
 from traci_control import sumo_api
+from traci_control.control_inputs import ControlRules, Entering, TrainTypes
 from traci_control.live_train import ControlledTrain, close_approach, record_margin
 from traci_control.port import TrainPort
 from traci_control.route_authority import Order, RouteAuthority, RoutedTrain, RouteSections
 from traci_control.schemes import SignallingScheme
+from traci_control.step_checks import MA_TOLERANCE_M, StepLimits, over_curve_at_brake_limit
 from traci_control.supervision import Command, Supervision, TrainStep
+from traci_control.traction_limit import TractionLimit
 from traci_control.trains import (
     STANDSTILL_MPS,
     STOP_TOLERANCE_M,
@@ -44,47 +48,13 @@ from traci_control.trains import (
     advance,
     initial_state,
     running_to_first_stop,
+    scheduled_stops,
     stop_target_m,
 )
 
-MA_TOLERANCE_M = 1e-6
+__all__ = ["ControlRules", "Controller", "Entering", "TrainTypes"]
 
 Trajectory = tuple[str, str, float, float, float, float, float, float]
-
-
-@dataclass(frozen=True, slots=True)
-class ControlRules:
-    dt_s: float
-    dwell_s: float
-    stopping: bool
-    speed_tolerance_mps: float
-    # (timetable direction, priority): higher first in the interlocking's order (others 0)
-    priorities: tuple[tuple[str, int], ...] = ()
-
-
-@dataclass(frozen=True, slots=True)
-class Entering:
-    """A train being put on the track at its first stop (SUMO inserts it during the step)."""
-
-    vehicle_id: str
-    direction: str
-    scheduled_depart_s: float
-    length_m: float
-    train_type: int = 0
-    front_m: float | None = None  # where its front stands (None: at its route's first stop)
-    # a train turning back: its place in the order (the inbound's) and its route out
-    precedence: Order | None = None
-    hold_to_m: float = -math.inf
-    boards_ahead: bool = False  # it stands before its first stop (a tail track's train)
-
-
-@dataclass(frozen=True, slots=True)
-class TrainTypes:
-    """Per train type of the mix: service rate (the driver's curves), emergency rate (the
-    brakes' capability)."""
-
-    service_mps2: tuple[float, ...]
-    brakes_mps2: tuple[float, ...]
 
 
 class Controller:
@@ -118,6 +88,10 @@ class Controller:
         self.held_s: dict[str, float] = {}
         self.trajectories: list[Trajectory] | None = None  # a list when the run records them
         self._stations = [ServiceBrakingModel(b, rules.dt_s) for b in types.service_mps2]
+        self._limits = [StepLimits(rules.speed_tolerance_mps, supervision.rail_limited, b,
+                                   rules.dt_s) for b in types.brakes_mps2]
+        self._traction = (TractionLimit(tracks, types.traction, rules.dt_s)
+                          if types.traction else None)
         self._stops = {d: _stops_m(t, self._terminal_routes.get(d)) for d, t in tracks.items()}
         self._dwells = {
             d: tuple(rules.dwell_s if s.dwell_s is None else s.dwell_s for s in t.stations)
@@ -148,6 +122,11 @@ class Controller:
             train.precedence, train.hold_to_m = entering.precedence, entering.hold_to_m
             if entering.boards_ahead:  # from a tail track: to its first platform, then boards
                 train.state, train.retimed = running_to_first_stop(), True
+            if entering.stop_times:  # a given train's own dwells and departures
+                ids = tuple(st.station_id for st in self._tracks[direction].stations)
+                ids += ("",) * (len(self._stops[direction]) - len(ids))
+                train.dwells_s, train.not_before_s = scheduled_stops(
+                    ids, self._dwells[direction], entering.stop_times)
         self._trains[vehicle_id] = train
         self._supervision.admit(train)
 
@@ -295,7 +274,9 @@ class Controller:
         for k, idx in enumerate(order):
             train = trains[idx]
             observed_mps = positions[train.vehicle_id][1]
-            self._check(train, float(fronts[k]), observed_mps, time_s)
+            if over_curve_at_brake_limit(train, float(fronts[k]), observed_mps, time_s,
+                                         self._limits[train.train_type]):
+                self.brake_limited_steps += 1
             limit_m = limits.get(train.vehicle_id, math.inf)
             if direction in self._terminal_routes:  # the buffer stop
                 limit_m = min(limit_m, self._tracks[direction].length_m)
@@ -334,8 +315,10 @@ class Controller:
         accel_mps2 = (speed_mps - train.speed_mps) / rules.dt_s
         train.front_m, train.speed_mps = front_m, speed_mps
         train.state, events = advance(train.state, front_m, speed_mps, time_s, rules.dt_s,
-                                      stops, rules.stopping, self._dwells[train.direction],
-                                      train.direction in self._terminal_routes)
+                                      stops, rules.stopping,
+                                      train.dwells_s or self._dwells[train.direction],
+                                      train.direction in self._terminal_routes,
+                                      train.not_before_s)
         train.events.extend(events)
         if train.retimed:  # its timetabled departure is when it leaves its first platform
             train.scheduled_depart_s = next(
@@ -370,40 +353,15 @@ class Controller:
         if self.trajectories is not None:
             self.trajectories.append((train.vehicle_id, train.service, time_s, train.front_m,
                                       s.tail_m, train.speed_mps, command.shown_mps, s.ma_m))
-        self._port.set_speed(train.vehicle_id, command.speed_mps)
+        self._port.set_speed(train.vehicle_id, min(command.speed_mps, self._traction_mps(s)))
 
-    def _check(
-        self, train: ControlledTrain, front_m: float, speed_mps: float, time_s: float
-    ) -> None:
-        if front_m > train.ma_m + MA_TOLERANCE_M:
-            raise SafetyViolation(
-                f"t={time_s:.1f} s: {train.vehicle_id} front {front_m:.2f} m "
-                f"is beyond its movement authority {train.ma_m:.2f} m"
-            )
-        if speed_mps > train.permitted_mps + self._rules.speed_tolerance_mps:
-            if self._braking_at_limit(train, speed_mps):
-                self.brake_limited_steps += 1
-                return
-            raise SafetyViolation(
-                f"t={time_s:.1f} s: {train.vehicle_id} at {speed_mps:.3f} m/s "
-                f"exceeds its permitted speed {train.permitted_mps:.3f} m/s"
-            )
-
-    def _braking_at_limit(self, train: ControlledTrain, speed_mps: float) -> bool:
-        """Over its curve, but braking as hard as the rail (or the brakes) allow.
-
-        Two curves may ask for more than the train has: the last step of a stop (about
-        0.5 m/s², more than wet rail or a freight train gives), and, where the rail limits the
-        brakes, a lower adhesion estimate stepping the curve down.  Then the train does all
-        it can, and being past its MA is what stays fatal.  Any other speed above the curve
-        -- an on-board model braking harder than the train can -- is a violation.
-        """
-        if not self._supervision.rail_limited and train.permitted_mps > 0.0:
-            return False
-        cap = min(train.decel_cap_mps2, self._types.brakes_mps2[train.train_type])
-        achieved_mps2 = (train.speed_mps - speed_mps) / self._rules.dt_s
-        return achieved_mps2 >= cap - 1e-3
-
+    def _traction_mps(self, s: TrainStep) -> float:
+        """The speed its traction reaches in the step (inf: no traction to cap with)."""
+        t = s.train
+        if self._traction is None:
+            return math.inf
+        return self._traction.speed_mps(t.train_type, t.direction, s.tail_m, t.front_m,
+                                        t.speed_mps)
 
 def _stops_m(track: TrackDatabase, turn_at_m: float | None) -> tuple[float, ...]:
     """Where the route's trains stop: its stations, and beyond the last one the end of a tail

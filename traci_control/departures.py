@@ -12,7 +12,7 @@ import math
 from collections.abc import Sequence
 from dataclasses import dataclass
 
-from capacity.run.spec import RunSpec
+from capacity.run.spec import RunSpec, StopTime
 from networks.build import BuiltNetwork
 
 __all__ = ["Departure", "run_routes", "timetable"]
@@ -34,6 +34,7 @@ class Departure:
     precedence: tuple[float, float, str] | None = None
     hold_to_m: float = -math.inf
     boards_ahead: bool = False  # it stands before its first stop (in a tail track)
+    stop_times: tuple[StopTime, ...] = ()  # a given train's schedule at its later stops
 
     @property
     def route_id(self) -> str:
@@ -49,13 +50,7 @@ def timetable(spec: RunSpec, net: BuiltNetwork | None = None) -> list[Departure]
     t, n_types = spec.timetable, len(spec.mix)
     shift_s = {d: t.shift_s(d) for d in t.directions}
     if t.departures:
-        count: dict[str, int] = {}
-        given = []
-        for time_s, direction, train_type in sorted(t.departures):
-            k = count[direction] = count.get(direction, -1) + 1
-            given.append(Departure(f"{direction}_{k:03d}", direction, time_s, train_type,
-                                   _route_of(net, direction, k)))
-        return sorted(given, key=lambda dep: (dep.time_s, dep.vehicle_id))
+        return _given(spec, net)
     turned = frozenset() if net is None else net.turned_back
     return sorted(
         (
@@ -66,6 +61,20 @@ def timetable(spec: RunSpec, net: BuiltNetwork | None = None) -> list[Departure]
         ),
         key=lambda dep: (dep.time_s, dep.vehicle_id),
     )
+
+
+def _given(spec: RunSpec, net: BuiltNetwork | None) -> list[Departure]:
+    """The given timetable's trains, each with its id (Timetable.given_ids) and schedule."""
+    t = spec.timetable
+    ids, count = t.given_ids(), dict[str, int]()
+    given = []
+    for i in sorted(range(len(t.departures)), key=lambda i: t.departures[i]):
+        time_s, direction, train_type = t.departures[i]
+        k = count[direction] = count.get(direction, -1) + 1
+        stops = t.schedules[i].stops if t.schedules else ()
+        given.append(Departure(ids[i], direction, time_s, train_type,
+                               _route_of(net, direction, k), stop_times=stops))
+    return sorted(given, key=lambda dep: (dep.time_s, dep.vehicle_id))
 
 
 def _route_of(net: BuiltNetwork | None, direction: str, k: int) -> str:

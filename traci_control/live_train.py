@@ -37,6 +37,9 @@ class ControlledTrain:
     precedence: tuple[float, float, str] | None = None
     hold_to_m: float = -math.inf
     retimed: bool = False  # its scheduled departure becomes its departure from its first stop
+    # a given train's own dwell and earliest departure per stop (None / (): the line's dwells)
+    dwells_s: tuple[float, ...] | None = None
+    not_before_s: tuple[float, ...] = ()
 
 
 def record_margin(train: ControlledTrain, binding: bool, margin_m: float, speed_mps: float,

@@ -54,8 +54,8 @@ def onboard_systems(spec: RunSpec, tracks: Mapping[str, TrackDatabase],
     if spec.adhesion is not None:
         adhesion = AdhesionLoop(spec.adhesion, tracks, spec.stock.emergency_decel_mps2,
                                 spec.scheme.map_rules, np.random.default_rng(spec.seed), port)
-        base = AdhesionSupervision.of(adhesion, spec.scheme.adhesion_tables, models,
-                                      spec.step_length_s)
+        base = AdhesionSupervision.of(adhesion, spec.scheme.type_adhesion_tables(len(spec.mix)),
+                                      models, spec.step_length_s)
     etcs = EtcsSupervisor.of(tracks, spec.mix, spec.step_length_s)
     if etcs is None:
         return OnboardSystems(base, adhesion)

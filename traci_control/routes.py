@@ -1,9 +1,12 @@
 """SUMO route files: the train vType, one route per direction, optional timetabled trips.
 
 The vType uses SUMO's Krauss model with ``sigma=0`` and ``speedDev=0`` (deterministic):
-under the controller only its ``accel`` (traction) and ``decel`` caps act, because the
-safe-speed check is switched off (sumo_api.CONTROLLER_ONLY_SPEED_MODE).  The Rail model
-is not used since it ignores ``accel`` (docs/models/sumo.md, "Vehicles").
+under the controller only its ``accel`` and ``decel`` caps act, because the safe-speed check
+is switched off (sumo_api.CONTROLLER_ONLY_SPEED_MODE).  ``accel`` is the train's maximum
+acceleration; the controller's commands follow its tractive-effort curve below it
+(traci_control.traction_limit).  SUMO's Rail model is not used: it takes the grade at the
+front only, adds resistance and grade to its braking cap and ignores ``setDecel`` and
+``accel`` (docs/models/traction.md, "Why not SUMO's Rail model").
 """
 
 from __future__ import annotations

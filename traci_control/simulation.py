@@ -154,7 +154,10 @@ class Simulation:
         self._sumo_routes: set[str] = set()  # the routes from an edge added for insertions
         self.turns: list[Turnback] = []
         self._turned: set[str] = set()  # the trains taken off to turn back
-        self.last_departure_s = self._pending[-1].time_s
+        # the last scheduled departure: from a first station, or (a given train) a later stop
+        self.last_departure_s = max(
+            [self._pending[-1].time_s, *(st.until_s for dep in self._pending
+                                         for st in dep.stop_times if st.until_s is not None)])
         self._lengths_m = [s.length_m for s in spec.mix]
         routes = None if graph is None else route_authority(spec, tracks, graph,
                                                             frozenset(terminal_routes))
@@ -230,7 +233,7 @@ class Simulation:
     def _entering(self, dep: Departure) -> Entering:
         return Entering(dep.vehicle_id, dep.route_id, dep.time_s,
                         self._lengths_m[dep.train_type], dep.train_type, self._front_m(dep),
-                        dep.precedence, dep.hold_to_m, dep.boards_ahead)
+                        dep.precedence, dep.hold_to_m, dep.boards_ahead, dep.stop_times)
 
     def _call_ahead_s(self, dep: Departure) -> float:
         """How long before it is due a turnback's route out is called: 0 from a tail track,
@@ -291,7 +294,8 @@ def _controller(
         priorities=spec.timetable.priorities,
     )
     types = TrainTypes(tuple(s.service_decel_mps2 for s in spec.mix),
-                       tuple(s.emergency_decel_mps2 for s in spec.mix))
+                       tuple(s.emergency_decel_mps2 for s in spec.mix),
+                       spec.mix if spec.ptc is None else ())  # PTC freight: its own physics
     if schemes is None:
         schemes = {d: make_scheme(spec.scheme, t) for d, t in tracks.items()}
     controller = Controller(tracks, schemes, systems.supervision, rules, types, routes,

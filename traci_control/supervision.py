@@ -8,8 +8,8 @@ supervision, which returns what SUMO is told and what the controller checks next
   fixed-block driver's service curve, or the moving-block SBD supervision (worst-case or
   statistical table);
 * :class:`AdhesionSupervision` -- moving-block-adhesion: the true adhesion caps the brakes,
-  the train senses and reports it (traci_control.adhesion_loop), and the on-board table is the
-  one for the adhesion mapped ahead;
+  the train senses and reports it (traci_control.adhesion_loop), and the on-board table is its
+  type's for the adhesion mapped ahead;
 * :class:`EtcsSupervision` -- a train with ETCS on-board (traci_control.etcs_supervisor): the
   driver on the P curve, interventions at SBI/EBI; other train types of the mix keep theirs;
 * :class:`FreightSupervision` -- PTC freight (traci_control.freight): the engineer, the PTC
@@ -135,16 +135,16 @@ class AdhesionSupervision:
     """The adhesion scheme: true adhesion, sensing and the table for the adhesion ahead."""
 
     loop: AdhesionLoop
-    tables: AdhesionTables | None
-    models: Sequence[AuthorityModel]  # one per table (None: the types' own models)
+    tables: Sequence[AdhesionTables]  # each train type's (none: the types' own models)
+    models: Sequence[Sequence[AuthorityModel]]  # per type, one per table
     fallback: ModelSupervision
     dt_s: float
     rail_limited: bool = True
 
     @classmethod
-    def of(cls, loop: AdhesionLoop, tables: AdhesionTables | None,
+    def of(cls, loop: AdhesionLoop, tables: Sequence[AdhesionTables],
            fallback: ModelSupervision, dt_s: float) -> AdhesionSupervision:
-        models = [SbdSupervisionModel(t, dt_s) for t in (tables.tables if tables else ())]
+        models = [[SbdSupervisionModel(t, dt_s) for t in by_mu.tables] for by_mu in tables]
         return cls(loop, tables, models, fallback, dt_s)
 
     def speed_mps(self, train: ControlledTrain, observed_mps: float) -> float:
@@ -168,11 +168,13 @@ class AdhesionSupervision:
             self.fallback.brakes_mps2[train.train_type])
 
     def _model(self, s: TrainStep) -> AuthorityModel:
-        """The table for the adhesion mapped from the tail to the MA (no MA: none needed)."""
-        if self.tables is None or s.dwelling or s.ma_m == math.inf:
-            return self.fallback.authorities[s.train.train_type]
+        """The type's table for the adhesion mapped from the tail to the MA (no MA: none
+        needed)."""
+        k = s.train.train_type
+        if not self.tables or s.dwelling or s.ma_m == math.inf:
+            return self.fallback.authorities[k]
         mu = self.loop.sbd_mu(s.train.vehicle_id, s.train.direction, s.tail_m, s.ma_m)
-        return self.models[self.tables.index_for_mu(mu)]
+        return self.models[k][self.tables[k].index_for_mu(mu)]
 
     def margin_m(self, s: TrainStep, time_s: float) -> float:
         train, v = s.train, s.train.speed_mps

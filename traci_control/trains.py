@@ -12,8 +12,11 @@ re-approached; the braking curves never produce one).
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass, replace
 from enum import Enum
+
+from capacity.run.spec import StopTime
 
 STANDSTILL_MPS = 0.01  # below this a train counts as stopped
 STOP_TOLERANCE_M = 0.5  # a stop counts as made within this distance of the stopping point
@@ -69,12 +72,15 @@ def advance(
     stopping: bool,
     dwell_s: float | tuple[float, ...],
     turns_back: bool = False,
+    not_before_s: tuple[float, ...] = (),
 ) -> tuple[TrainState, tuple[Event, ...]]:
     """One step of the state machine from the observed front position and speed.
 
     ``dwell_s`` is one dwell for every stop, or one per stop (the line's own station dwells).
     ``turns_back``: the route ends at a terminal, where the train stays standing after its last
-    stop (it leaves as another service: traci_control.simulation).
+    stop (it leaves as another service: traci_control.simulation).  ``not_before_s``: per stop,
+    the earliest a given train leaves it (its scheduled departure; -inf: none), as SUMO's
+    ``until``: it stands for its dwell and until then.
     """
     if state.phase is Phase.DWELLING:
         if time_s + 1e-9 < state.dwell_until_s:
@@ -93,7 +99,10 @@ def advance(
             dwell = dwell_s if isinstance(dwell_s, float | int) else dwell_s[state.station_index]
             if turns_back and state.station_index == len(stops_m) - 1:
                 dwell = math.inf
-            dwelling = TrainState(Phase.DWELLING, state.station_index, time_s + dwell)
+            leave_s = time_s + dwell
+            if not_before_s:
+                leave_s = max(leave_s, not_before_s[state.station_index])
+            dwelling = TrainState(Phase.DWELLING, state.station_index, leave_s)
             return dwelling, (*events, arrival)
     elif front_m >= target_m:
         through = Event(EventKind.THROUGH, state.station_index, time_s)
@@ -112,3 +121,26 @@ def stop_target_m(state: TrainState, stops_m: tuple[float, ...], stopping: bool)
     if state.phase is Phase.RUNNING and stopping:
         return stops_m[state.station_index]
     return None
+
+
+def scheduled_stops(
+    station_ids: tuple[str, ...],
+    dwells_s: tuple[float, ...],
+    stop_times: Sequence[StopTime],
+) -> tuple[tuple[float, ...], tuple[float, ...]]:
+    """A given train's dwell and earliest departure at each stop of its route: the line's
+    ``dwells_s`` (one per stop) where its schedule (``stop_times``, by station id) gives no
+    dwell, -inf where it gives no departure.
+
+    >>> scheduled_stops(("a", "b", "c"), (0.0, 30.0, 30.0), [StopTime("b", 20.0, 125.0)])
+    ((0.0, 20.0, 30.0), (-inf, 125.0, -inf))
+    """
+    index = {s: k for k, s in enumerate(station_ids)}
+    dwells, until = list(dwells_s), [-math.inf] * len(dwells_s)
+    for st in stop_times:
+        if st.stop not in index:
+            raise ValueError(f"{st.stop} is not a stop of the route ({', '.join(station_ids)})")
+        k = index[st.stop]
+        dwells[k] = dwells[k] if st.dwell_s is None else st.dwell_s
+        until[k] = until[k] if st.until_s is None else st.until_s
+    return tuple(dwells), tuple(until)

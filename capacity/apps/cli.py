@@ -23,6 +23,7 @@ import contextlib
 import json
 import os
 import sys
+from collections.abc import Sequence
 from pathlib import Path
 
 from capacity.apps import study_run
@@ -41,11 +42,13 @@ from capacity.output.sbd_parameters import sbd_parameters_frame, sbd_parameters_
 from capacity.run.executors import Simulate
 from capacity.run.plans import line_notes, sbd_warnings
 from capacity.run.results import load_table
+from capacity.run.statistical_plans import statistical_sbds
 from capacity.run.tables import console_table
 from capacity.study.axes import describe_study, sweep_points
 from capacity.study.load import QUICKSTART, load_study
 from capacity.study.sbd_config import load_sbd_study
 from capacity.study.schema import Study
+from capacity.study.stock import traction_warning
 from networks.osm_import import import_osm
 
 
@@ -121,8 +124,8 @@ def _run(args: argparse.Namespace, simulate: Simulate) -> int:
     if args.jobs is not None and args.jobs < 1:
         raise StudyError(str(path), "--jobs", "must be >= 1")
     out_dir = _out_dir(path, study, args.out)
-    n_networks = check_networks(path, study)
-    _warn(path, study)
+    n_networks, warnings = check_networks(path, study)
+    _warn(path, study, warnings)
     n_points = len(sweep_points(study))
     print(f"{study.name}: {len(study.schemes)} scheme(s) x {n_points} sweep point(s) "
           f"on {n_networks} network(s)")
@@ -130,7 +133,7 @@ def _run(args: argparse.Namespace, simulate: Simulate) -> int:
     executor = executor_for(study, args.jobs, args.dask, simulate)
     outcome = study_run.run(path, study, out_dir, executor, args.force)
     print(console_table(outcome.summary))
-    print(sbd_parameters_text(sbd_parameters_frame(study.train_sbds())))
+    print(sbd_parameters_text(sbd_parameters_frame(study.train_sbds(), statistical_sbds(study))))
     if outcome.failed_runs:
         print(f"{outcome.failed_runs} run(s) failed: see runs.csv and runs/*.failed/error.log",
               file=sys.stderr)
@@ -141,16 +144,18 @@ def _run(args: argparse.Namespace, simulate: Simulate) -> int:
 def _validate(args: argparse.Namespace) -> int:
     """``capacity validate``: every check ``run`` makes before it simulates anything."""
     study = load_study(args.study)
-    check_networks(args.study, study)
+    _, warnings = check_networks(args.study, study)
     print(describe_study(args.study, study))
-    _warn(args.study, study)
+    _warn(args.study, study, warnings)
     return 0
 
 
-def _warn(path: Path, study: Study) -> None:
-    """The study's warnings (capacity.run.plans.sbd_warnings) and its user line's notes
+def _warn(path: Path, study: Study, network_warnings: Sequence[str]) -> None:
+    """The study's warnings (capacity.run.plans.sbd_warnings, then its networks', then a train
+    without traction data: capacity.study.stock.traction_warning) and its user line's notes
     (capacity.run.plans.line_notes), one line each on stderr."""
-    for warning in sbd_warnings(study):
+    traction = {s.name: traction_warning(s.name, s) for s in study.train_types()}
+    for warning in (*sbd_warnings(study), *network_warnings, *filter(None, traction.values())):
         print(f"warning: {path}: {warning}", file=sys.stderr)
     for note in line_notes(study):
         print(f"note: {path}: network.folder: {note}", file=sys.stderr)

@@ -31,10 +31,12 @@ from capacity.run.onboard_models import creep_reach_m
 from capacity.run.plans import corridor_of, line_notes, network_for, run_spec, sbd_of
 from capacity.run.results import tables, write_tables
 from capacity.run.spec import SchemePlan
+from capacity.run.statistical_plans import statistical_sbds
 from capacity.run.store import RunStore
 from capacity.run.sweep import plans_of
 from capacity.run.tables import sbd_frame
 from capacity.study.axes import sweep_points
+from capacity.study.route_timetable import LineDirection, stop_order_problem
 from capacity.study.schema import Study
 from capacity.study.schemes import FixedBlockConfig
 from networks.build import BuiltNetwork, sumo_version
@@ -53,7 +55,8 @@ class Outcome:
 
 
 #: The tables report.html shows after the summary and the charts, in this order.
-REPORT_TABLES: Final = ("line_notes", "sbd_parameters", "sweep", "scan", "runs")
+REPORT_TABLES: Final = ("line_notes", "train_delays", "sbd_parameters", "sweep", "scan",
+                         "runs")
 
 
 def versions() -> str:
@@ -62,13 +65,35 @@ def versions() -> str:
             f"SUMO {sumo_version()}")
 
 
-def check_networks(path: Path, study: Study) -> int:
-    """Build (or find cached) every network the study needs; the count of distinct ones."""
+def check_networks(path: Path, study: Study) -> tuple[int, tuple[str, ...]]:
+    """Build (or find cached) every network the study needs; the count of distinct ones and
+    their warnings (``platform_warnings``)."""
     nets: set[Path] = set()
+    warnings: dict[str, None] = {}
     for point in sweep_points(study):
         for i, plan in enumerate(plans_of(point.study)):
-            nets.add(_network(path, point.study, plan, i).net_file)
-    return len(nets)
+            net = _network(path, point.study, plan, i)
+            nets.add(net.net_file)
+            warnings.update(dict.fromkeys(platform_warnings(point.study, net)))
+    return len(nets), tuple(warnings)
+
+
+def platform_warnings(study: Study, net: BuiltNetwork) -> list[str]:
+    """A train that stops at stations longer than platforms it stops at (its tail stands off
+    the platform: doors there cannot be used), one line per train type and direction."""
+    if not study.timetable.stop_at_stations:
+        return []
+    warnings = []
+    for stock in study.train_types():
+        for direction in study.timetable.directions:
+            short = [s for s in track_database(net, direction).stations
+                     if s.platform_length_m < stock.length_m]
+            if short:
+                names = ", ".join(f"{s.name} {s.platform_length_m:.0f} m" for s in short[:3])
+                more = f" and {len(short) - 3} more" if len(short) > 3 else ""
+                warnings.append(f"train {stock.name!r} ({stock.length_m:.0f} m) is longer than "
+                                f"{len(short)} platform(s) on {direction}: {names}{more}")
+    return warnings
 
 
 def _network(path: Path, study: Study, plan: SchemePlan, index: int) -> BuiltNetwork:
@@ -93,6 +118,7 @@ def _network(path: Path, study: Study, plan: SchemePlan, index: int) -> BuiltNet
                 key = f"schemes[{index}].signal_positions_m"
         raise StudyError(str(path), key, str(exc)) from None
     _check_routes(path, study, net)
+    _check_schedules(path, study, net)
     _check_train_fits(path, study, net)
     _check_terminal(path, study, net)
     _check_overrun(path, study, plan, net)
@@ -111,6 +137,23 @@ def _check_routes(path: Path, study: Study, net: BuiltNetwork) -> None:
             raise StudyError(str(path), "timetable.directions",
                              f"{direction!r} is not a route of the network: it has "
                              f"{', '.join(sorted(net.routes))}")
+
+
+def _check_schedules(path: Path, study: Study, net: BuiltNetwork) -> None:
+    """The given trains' stops are stops of their direction after its first, in running
+    order (a route file's were checked on loading, capacity.study.route_timetable); no named
+    or scheduled trains at a terminal (they would change names and schedules there)."""
+    given = study.timetable.departures
+    if net.turnbacks and any(d.name or d.stops for d in given):
+        raise StudyError(str(path), "timetable.departures", "trains turning back at a "
+                         "terminal take no name or stops")
+    for i, d in enumerate(given):
+        if not d.stops:
+            continue
+        stops = tuple(s.station_id for s in track_database(net, d.direction).stations)
+        line = LineDirection(d.direction, net.routes[d.direction], stops[1:])
+        if problem := stop_order_problem([s.stop for s in d.stops], line):
+            raise StudyError(str(path), f"timetable.departures[{i}].stops", problem)
 
 
 def _check_terminal(path: Path, study: Study, net: BuiltNetwork) -> None:
@@ -193,7 +236,7 @@ def run(path: Path, study: Study, out_dir: Path, executor: Executor, force: bool
     by_point = report_schemes(result)
     frames["summary"] = with_occupancy(study, result, frames["summary"], by_point)
     frames["sbd_breakdown"] = sbd_frame(sbd_breakdown(study.network.mas_mps, sbd_of(study)))
-    frames["sbd_parameters"] = sbd_parameters_frame(study.train_sbds())
+    frames["sbd_parameters"] = sbd_parameters_frame(study.train_sbds(), statistical_sbds(study))
     if notes := line_notes(study):
         frames["line_notes"] = pd.DataFrame({"note": notes})
     write_tables(out_dir, frames)

@@ -17,6 +17,8 @@ time          s (_s)        s, min, h
 speed         m/s (_mps)    m/s, mps, km/h, kmh, kph, mph
 acceleration  m/s² (_mps2)  m/s^2, m/s², m/s2, m/s/s, mps2, km/h/s, mphps, mph/s
 mass          kg (_kg)      kg, t, tonne, tonnes, lb, lbs, short ton, short tons
+force         N (_n)        n, kn, lbf
+power         W (_w)        w, kw, mw, hp
 grade         % (_pct)      a plain number only
 ============  ============  ==========================================================
 
@@ -27,6 +29,8 @@ TTCI material calls "tons".  A bare "ton" is refused because it is ambiguous.
 22.352
 >>> parse_quantity("3530 ft", LENGTH)
 1075.944
+>>> parse_quantity("520 kW", POWER)
+520000.0
 >>> to_si(22.352, SPEED)   # a plain number is SI already
 22.352
 >>> parse_quantity("50 ft", SPEED)  # doctest: +ELLIPSIS
@@ -46,7 +50,16 @@ from typing import Annotated, Final
 
 from pydantic import BeforeValidator
 
-from capacity.core.units import ft_to_m, kmh_to_mps, lb_to_kg, mph_to_mps, mphps_to_mps2, tons_to_kg
+from capacity.core.units import (
+    ft_to_m,
+    hp_to_w,
+    kmh_to_mps,
+    lb_to_kg,
+    lbf_to_n,
+    mph_to_mps,
+    mphps_to_mps2,
+    tons_to_kg,
+)
 
 #: SI prefix kilo (SI Brochure, 9th ed., Table 7).
 M_PER_KM: Final = 1000.0
@@ -58,6 +71,9 @@ S_PER_MIN: Final = 60.0
 S_PER_H: Final = 3600.0
 #: The tonne, 1000 kg (SI Brochure, Table 8).
 KG_PER_TONNE: Final = 1000.0
+#: SI prefixes kilo and mega (SI Brochure, 9th ed., Table 7), for forces and powers.
+PER_KILO: Final = 1e3
+PER_MEGA: Final = 1e6
 
 Conversion = Callable[[float], float]
 
@@ -116,7 +132,13 @@ MASS: Final = Dimension("mass", "kg", MappingProxyType({
     "tonnes": _times(KG_PER_TONNE), "lb": lb_to_kg, "lbs": lb_to_kg,
     "short ton": tons_to_kg, "short tons": tons_to_kg,
 }))
-DIMENSIONS: Final = (LENGTH, TIME, SPEED, ACCELERATION, MASS)
+FORCE: Final = Dimension("force", "N", MappingProxyType({
+    "n": _identity, "kn": _times(PER_KILO), "lbf": lbf_to_n,
+}))
+POWER: Final = Dimension("power", "W", MappingProxyType({
+    "w": _identity, "kw": _times(PER_KILO), "mw": _times(PER_MEGA), "hp": hp_to_w,
+}))
+DIMENSIONS: Final = (LENGTH, TIME, SPEED, ACCELERATION, MASS, FORCE, POWER)
 
 #: Spellings refused with a hint rather than as unknown.
 AMBIGUOUS: Final = MappingProxyType({
@@ -193,4 +215,6 @@ Seconds = Annotated[float, BeforeValidator(partial(to_si, dimension=TIME))]
 MetresPerSecond = Annotated[float, BeforeValidator(partial(to_si, dimension=SPEED))]
 MetresPerSecondSquared = Annotated[float, BeforeValidator(partial(to_si, dimension=ACCELERATION))]
 Kilograms = Annotated[float, BeforeValidator(partial(to_si, dimension=MASS))]
+Newtons = Annotated[float, BeforeValidator(partial(to_si, dimension=FORCE))]
+Watts = Annotated[float, BeforeValidator(partial(to_si, dimension=POWER))]
 Percent = Annotated[float, BeforeValidator(plain_number_only)]

@@ -34,6 +34,8 @@ KG_PER_TON: Final = 907.18474  # US short ton = 2000 lb, exact
 PA_PER_PSI: Final = 6894.757293168  # lbf/in^2 = N_PER_LBF / 0.0254^2 (NIST SP 811, App. B.8)
 N_PER_LBF: Final = 4.4482216152605  # pound-force = KG_PER_LB * G_MPS2, exact
 G_MPS2: Final = 9.80665  # standard gravity, exact (3rd CGPM, 1901)
+# mechanical horsepower, 550 ft lbf/s = 550 * M_PER_FT * N_PER_LBF W, exact (NIST SP 811, App. B.8)
+W_PER_HP: Final = 745.69987158227022
 
 
 def mph_to_mps(speed_mph: FloatOrArray) -> FloatOrArray:
@@ -118,3 +120,12 @@ def lbf_to_n(force_lbf: FloatOrArray) -> FloatOrArray:
 def n_to_lbf(force_n: FloatOrArray) -> FloatOrArray:
     """Newtons to pounds-force."""
     return force_n / N_PER_LBF
+
+
+def hp_to_w(power_hp: FloatOrArray) -> FloatOrArray:
+    """Mechanical horsepower to watts.
+
+    >>> round(hp_to_w(1.0) / (550.0 * M_PER_FT * N_PER_LBF), 12)
+    1.0
+    """
+    return power_hp * W_PER_HP

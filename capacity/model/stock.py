@@ -7,7 +7,8 @@ optional overrides, ``length_m`` and ``service_decel_mps2``:
   axle (§6.6) and 2 mphps maximum acceleration (§3.2 part D), an 800 ft train as Appendix C
   assumes.  Its guaranteed braking rate is the IEEE 1698 full braking rate of §3.2 parts H+I
   (0.88 mphps), and service braking defaults to it, so the driver never plans to brake
-  harder than the SBD assumes.
+  harder than the SBD assumes.  Traction: 2 mphps from a standstill, then 520 kW per car at
+  the rail (``LRV_POWER_PER_CAR_W``, an assumption).
 - ``emu``: a generic 4-car commuter EMU (an assumption of this tool, see ``EMU_*``).
 - ``unit-freight``, ``unit-aluminum-coal``, ``manifest-freight``, ``intermodal-freight``: the
   four train types of the TTCI predictive braking enforcement algorithm
@@ -16,9 +17,20 @@ optional overrides, ``length_m`` and ``service_decel_mps2``:
   the consist itself (cars, weights, lengths, locomotive power) is an assumption, see
   ``FreightConsist`` and ``FREIGHT_CONSISTS``.
 
+Every library train has a tractive-effort curve and a Davis running resistance
+(capacity.model.traction): passenger stock the Modified Davis equation over its cars
+(Thurston 2012 §2.3 eq. 2), its lead car with a locomotive's drag coefficient (an
+assumption), and the rotating-mass factor of Thurston 2012 Appendix B; freight its locomotives'
+adhesion and power, PBEA F3.5.3's resistance and no rotating mass (PBEA F3.9, m = W / g).
+
 >>> stock = BUILT_IN_STOCK["manifest-freight"]()
 >>> round(stock.length_m), round(stock.mass_kg / 1000), round(stock.service_decel_mps2, 3)
 (1325, 5839, 0.306)
+>>> from capacity.core.units import mph_to_mps, mps2_to_mphps
+>>> lrv_train = BUILT_IN_STOCK["lrv"]()
+>>> round(mps2_to_mphps(lrv_train.accel_mps2(0.0)), 3), round(mps2_to_mphps(
+...     lrv_train.accel_mps2(mph_to_mps(50.0))), 3)   # 2 mphps from a stand; at 50 mph
+(2.0, 0.745)
 """
 
 from __future__ import annotations
@@ -30,8 +42,25 @@ from dataclasses import dataclass
 from types import MappingProxyType
 from typing import Final, Literal, Protocol
 
-from capacity.core.units import G_MPS2, KG_PER_TON, ft_to_m, lb_to_kg, m_to_ft, mphps_to_mps2
+from capacity.core.reprs import repr_without
+from capacity.core.units import (
+    G_MPS2,
+    KG_PER_TON,
+    ft_to_m,
+    hp_to_w,
+    lb_to_kg,
+    lbf_to_n,
+    m_to_ft,
+    mphps_to_mps2,
+)
 from capacity.model.etcs_brakes import OnboardBrakes
+from capacity.model.traction import (
+    K_AERO_CAR,
+    K_AERO_LOCO,
+    Traction,
+    freight_traction,
+    passenger_traction,
+)
 
 LRV_AXLE_LOAD_LB = 22_455.0  # Thurston 2012 §6.6: "22,455 pounds per axle"
 LRV_MAX_ACCEL_MPHPS = 2.0  # Thurston 2012 §3.2 part D: 2.0 mphps
@@ -39,6 +68,10 @@ LRV_MAX_ACCEL_MPHPS = 2.0  # Thurston 2012 §3.2 part D: 2.0 mphps
 LRV_TRAIN_LENGTH_FT = 800.0
 LRV_AXLES_PER_CAR = 6  # an articulated six-axle LRV; only the mass depends on it
 LRV_CAR_LENGTH_FT = 90.0
+# Power at the rail per car: an assumption, the 4 x 130 kW motor rating of a six-axle Siemens
+# S700 LRV (Railvolution 2020) taken as the power at the rail.  With 2 mphps from a stand the
+# base speed is 20 mph; at 50 mph the LRV accelerates at 0.745 mphps.
+LRV_POWER_PER_CAR_W: Final = 4 * 130e3
 SERVICE_BRAKE_MPHPS = 0.88  # Thurston 2012 §3.2 parts H+I
 # Emergency braking with magnetic track brakes (an assumption: the dissertation gives none);
 # above the 4.1 mphps that dry rail allows (Thurston 2012 §7.1), so adhesion, not the brakes,
@@ -56,6 +89,10 @@ EMU_EMERGENCY_DECEL_MPS2: Final = 1.3
 # Its guaranteed rate for the SBD (IEEE 1698 parts H+I): the service rate, well below the
 # nominal emergency rate, as a rate that must hold on poor adhesion (an assumption too).
 EMU_GUARANTEED_DECEL_MPS2: Final = 0.9
+# Its power at the rail, 2 MW (11 kW/t; an assumption too): the base speed is 38 km/h, and
+# at 100 km/h it accelerates at about 0.3 m/s².
+EMU_POWER_W: Final = 2.0e6
+EMU_AXLES_PER_CAR: Final = 4
 
 # TTCI PBEA 2012; US units, as the spec writes them.
 BCP_CONTROL_PSI: Final = 64.0  # F3.1.1: nominal brake shoe force is given at 64 psi BCP
@@ -66,9 +103,6 @@ N_SHORT_CARS: Final = 10  # F3.1.1: locomotive brakes applied below N_SHORT (8-1
 # 3.5 : 2.5 : 1.  From a fully charged brake (ARP = ARP_NOM, BCP = 0) an emergency application
 # equalises at (2.5 + 3.5) / 7 of ARP_NOM.
 EMERGENCY_EQUALISATION: Final = 6.0 / 7.0
-# F3.5.3, Modified Davis equation (lbs, tons, mph): aerodynamic coefficients.
-K_AERO_LOCO: Final = 0.294
-K_AERO_CAR: Final = 0.07
 HP_LBF_MPH: Final = 375.0  # 1 hp = 550 ft lbf/s = 375 lbf mph (definition of the horsepower)
 LB_PER_TON: Final = 2000.0  # the spec's "tons" are US short tons (capacity.core.units.KG_PER_TON)
 
@@ -79,9 +113,6 @@ LOCO_LENGTH_FT: Final = 74.0
 LOCO_AXLES: Final = 6
 LOCO_RAIL_HP: Final = 3600.0  # 4400 hp diesel, about 82 % of it at the rail
 LOCO_ADHESION: Final = 0.35  # tractive effort at most 35 % of the locomotive weight (AC traction)
-# SUMO's acceleration is one constant; freight acceleration is power-limited and falls with
-# speed, so the constant is taken at this speed, a typical one for pulling away from a stop.
-TRACTION_REFERENCE_MPH: Final = 20.0
 
 FreightType = Literal["unit", "unit-aluminum-coal", "manifest", "intermodal"]
 
@@ -101,6 +132,9 @@ class RollingStock:
     # the rate its brakes guarantee in any condition the SBD covers (IEEE 1698 parts H+I);
     # None: not known, the SBD then takes the emergency rate (capacity.study.sbd_sources)
     guaranteed_decel_mps2: float | None = None
+    # its tractive-effort curve and running resistance (None: it accelerates at
+    # max_accel_mps2 at every speed and grade, an assumption the study warns of)
+    traction: Traction | None = None
 
     def __post_init__(self) -> None:
         for field in ("length_m", "max_accel_mps2", "service_decel_mps2", "mass_kg"):
@@ -115,6 +149,19 @@ class RollingStock:
         if g is not None and not 0.0 < g <= self.emergency_decel_mps2:
             raise ValueError(f"guaranteed_decel_mps2 ({g:g}) must be > 0 and at most "
                              f"emergency_decel_mps2 ({self.emergency_decel_mps2:g})")
+
+    def __repr__(self) -> str:
+        """The dataclass repr, without ``traction`` while it is None (run keys hash it)."""
+        return repr_without(self, {"traction"} if self.traction is None else set())
+
+    def accel_mps2(self, speed_mps: float, grade_pct: float = 0.0) -> float:
+        """The most it can accelerate at ``speed_mps`` on ``grade_pct`` (the mean grade under
+        it, curves included: capacity.model.traction.effective_grade_pct): its traction's
+        acceleration, never above max_accel_mps2; max_accel_mps2 itself without traction."""
+        if self.traction is None:
+            return self.max_accel_mps2
+        return min(self.max_accel_mps2,
+                   self.traction.accel_mps2(self.mass_kg, speed_mps, grade_pct))
 
 
 class StockFactory(Protocol):
@@ -131,14 +178,18 @@ def lrv(length_m: float | None = None, service_decel_mps2: float | None = None) 
     service = (
         mphps_to_mps2(SERVICE_BRAKE_MPHPS) if service_decel_mps2 is None else service_decel_mps2
     )
+    car_lb = LRV_AXLE_LOAD_LB * LRV_AXLES_PER_CAR
+    accel_mps2 = mphps_to_mps2(LRV_MAX_ACCEL_MPHPS)
     return RollingStock(
         name="lrv",
         length_m=train_length_m,
-        max_accel_mps2=mphps_to_mps2(LRV_MAX_ACCEL_MPHPS),
+        max_accel_mps2=accel_mps2,
         service_decel_mps2=service,
         emergency_decel_mps2=max(service, mphps_to_mps2(EMERGENCY_BRAKE_MPHPS)),
-        mass_kg=lb_to_kg(LRV_AXLE_LOAD_LB) * LRV_AXLES_PER_CAR * n_cars,
+        mass_kg=lb_to_kg(car_lb) * n_cars,
         guaranteed_decel_mps2=mphps_to_mps2(SERVICE_BRAKE_MPHPS),
+        traction=passenger_traction(n_cars, car_lb / LB_PER_TON, LRV_AXLES_PER_CAR,
+                                    LRV_POWER_PER_CAR_W * n_cars, accel_mps2),
     )
 
 
@@ -147,14 +198,17 @@ def emu(length_m: float | None = None, service_decel_mps2: float | None = None) 
     train_length_m = EMU_LENGTH_M if length_m is None else length_m
     n_cars = max(1, round(train_length_m / (EMU_LENGTH_M / EMU_CARS)))
     service = EMU_SERVICE_DECEL_MPS2 if service_decel_mps2 is None else service_decel_mps2
+    car_kg = EMU_MASS_KG / EMU_CARS
     return RollingStock(
         name="emu",
         length_m=train_length_m,
         max_accel_mps2=EMU_MAX_ACCEL_MPS2,
         service_decel_mps2=service,
         emergency_decel_mps2=max(service, EMU_EMERGENCY_DECEL_MPS2),
-        mass_kg=EMU_MASS_KG / EMU_CARS * n_cars,
+        mass_kg=car_kg * n_cars,
         guaranteed_decel_mps2=EMU_GUARANTEED_DECEL_MPS2,
+        traction=passenger_traction(n_cars, car_kg / KG_PER_TON, EMU_AXLES_PER_CAR,
+                                    EMU_POWER_W / EMU_CARS * n_cars, EMU_MAX_ACCEL_MPS2),
     )
 
 
@@ -240,27 +294,32 @@ def resistance_lbf(consist: FreightConsist, v_mph: float) -> float:
     return 0.6 * w_tons + 20.0 * n_total + 0.01 * w_tons * v_mph + aero * v_mph**2
 
 
-def traction_accel_mps2(consist: FreightConsist) -> float:
-    """Acceleration at TRACTION_REFERENCE_MPH on level track: power- or adhesion-limited."""
-    v_mph = TRACTION_REFERENCE_MPH
-    per_loco_lbf = min(LOCO_RAIL_HP * HP_LBF_MPH / v_mph,
-                       LOCO_ADHESION * LOCO_WEIGHT_TONS * LB_PER_TON)
-    tractive_lbf = consist.n_locos * per_loco_lbf
-    net_lbf = tractive_lbf - resistance_lbf(consist, v_mph)
-    return net_lbf / (consist.train_tons * LB_PER_TON) * G_MPS2
+def consist_traction(consist: FreightConsist) -> Traction:
+    """The consist's locomotives pulling it (capacity.ptc.traction's effort: 35 % adhesion,
+    then the rail horsepower) against PBEA F3.5.3's resistance, the cars' weights averaged
+    (the equation is linear in them)."""
+    return freight_traction(
+        consist.n_locos, LOCO_WEIGHT_TONS, LOCO_AXLES,
+        float(lbf_to_n(LOCO_ADHESION * LOCO_WEIGHT_TONS * LB_PER_TON)),
+        float(hp_to_w(LOCO_RAIL_HP)),
+        consist.n_cars, consist.trailing_tons / consist.n_cars, consist.axles_per_car)
 
 
 def freight_stock(name: str, consist: FreightConsist) -> RollingStock:
     """A consist as rolling stock: full service at 64 psi BCP, emergency at equalisation."""
     emergency_bcp_psi = EMERGENCY_EQUALISATION * BRAKE_PIPE_PSI
+    mass_kg = consist.train_tons * KG_PER_TON
+    traction = consist_traction(consist)
     return RollingStock(
         name=name,
         length_m=ft_to_m(consist.length_ft),
-        max_accel_mps2=traction_accel_mps2(consist),
+        # its starting acceleration on level track, the most it ever accelerates
+        max_accel_mps2=traction.accel_mps2(mass_kg, 0.0),
         service_decel_mps2=brake_decel_mps2(consist, BCP_CONTROL_PSI),
         emergency_decel_mps2=brake_decel_mps2(consist, emergency_bcp_psi),
-        mass_kg=consist.train_tons * KG_PER_TON,
+        mass_kg=mass_kg,
         freight=consist,
+        traction=traction,
     )
 
 

@@ -33,6 +33,9 @@ This module is pure (no SUMO imports); ``networks.trackdb`` derives a database f
 (3.4928, 0.0)
 >>> round(curved.average_curvature_deg_per_100ft(150.0, 250.0), 4)  # F3.4.2: half on the curve
 1.7464
+>>> graded = dataclasses.replace(db, grade_starts_m=(0.0, 200.0), grades_pct=(0.0, 2.0))
+>>> graded.average_grade_pct(150.0, 250.0), graded.average_grade_pct(-50.0, 50.0)  # F3.4.1
+(1.0, 0.0)
 """
 
 from __future__ import annotations
@@ -269,6 +272,20 @@ class TrackDatabase:
         total = sum(
             max(0.0, min(c.end_m, front_m) - max(c.start_m, rear_m)) * c.curvature_deg_per_100ft
             for c in self.curvature_sections
+        )
+        return total / (front_m - rear_m)
+
+    def average_grade_pct(self, rear_m: float, front_m: float) -> float:
+        """Mean grade between two positions, TTCI PBEA v3.3 F3.4.1: %Grd_AVG = (Elev_HE -
+        Elev_TE) / L_TRAIN * 100, each grade section counting by its overlap (the first and
+        last sections reach beyond the route's ends, as ``grade_pct``)."""
+        if front_m <= rear_m:
+            return self.grade_pct(front_m)
+        ends_m = (*self.grade_starts_m[1:], math.inf)
+        total = sum(
+            max(0.0, min(end_m, front_m) - max(start_m if k else -math.inf, rear_m)) * grade
+            for k, (start_m, end_m, grade) in enumerate(
+                zip(self.grade_starts_m, ends_m, self.grades_pct, strict=True))
         )
         return total / (front_m - rear_m)
 

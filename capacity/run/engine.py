@@ -30,6 +30,7 @@ from tqdm import tqdm
 
 from capacity.analysis.headway import HeadwaySearch, Probe, Search, Trial, judge
 from capacity.analysis.scan import ScanSearch
+from capacity.run.delays import delay_frame, most_delayed, timetable_probe
 from capacity.run.executors import Executor
 from capacity.run.plans import lone_run_groups, run_spec
 from capacity.run.records import RunRecords
@@ -85,6 +86,8 @@ class _Task:
     n_references: int = 1  # distinct train names among them (one reference run time each)
     given: bool = False  # a given timetable: one run of it instead of the headway search
     timetable_probe: Probe | None = None
+    lone_records: list[RunRecords] = field(default_factory=list)  # its unimpeded runs'
+    most_delayed: str = ""  # a given timetable: its most delayed train (capacity.run.delays)
     safety: SafetyTally = field(default_factory=SafetyTally)
     failures: int = 0
     report_key: str | None = None
@@ -218,6 +221,7 @@ class Engine:
             task.dead = True
             self._progress(f"  {task.name:<40} unimpeded run fails: {records.failure}")
         elif pending.purpose == "unimpeded":
+            task.lone_records.append(records)
             frame = _by_stock(records.run_time_frame())
             task.lone_runs.update(zip(frame["direction"], frame["run_time_s"], strict=True))
             n_directions = len(task.point.study.timetable.directions)
@@ -228,8 +232,7 @@ class Engine:
         elif pending.purpose == "timetable" and records.failure:
             task.timetable_probe = Probe(math.nan, math.nan, math.inf, False)
         elif pending.purpose == "timetable":
-            task.timetable_probe = judge(math.nan, _by_stock(records.run_time_frame()),
-                                         _unimpeded_s(task), task.point.study.sweep.tolerance)
+            task.timetable_probe, task.most_delayed = _timetable_verdict(task, records)
 
     def _record_probe(self, task: _Task, trial: Trial, records: RunRecords) -> None:
         """Judge a search run; one whose timetable could not be run to its end (a deadlock,
@@ -287,6 +290,20 @@ def _unimpeded_s(task: _Task) -> dict[str, float]:
     return task.unimpeded_s
 
 
+def _timetable_verdict(task: _Task, records: RunRecords) -> tuple[Probe, str]:
+    """A given timetable's verdict and its most delayed train: trains with a schedule at
+    their stops are judged against it, others by their run times against the lone trains'
+    (capacity.run.delays)."""
+    study = task.point.study
+    delays = delay_frame(study, records, task.lone_records)
+    if any(d.stops for d in study.timetable.departures):
+        probe = timetable_probe(delays, study.sweep.tolerance)
+    else:
+        probe = judge(math.nan, _by_stock(records.run_time_frame()), _unimpeded_s(task),
+                      study.sweep.tolerance)
+    return probe, most_delayed(delays)
+
+
 def _by_stock(run_times: pd.DataFrame) -> pd.DataFrame:
     """Run times keyed "direction|stock": each train is judged against a lone train like it."""
     keyed = run_times.copy()
@@ -320,7 +337,8 @@ def _result(task: _Task) -> SchemeResult:
     elif task.given:
         probe = task.timetable_probe
         status = "failed (timetable run)" if probe is None else (
-            f"timetable {'ok' if probe.passed else 'late'}, worst delay {probe.max_excess:.1%}")
+            f"timetable {'ok' if probe.passed else 'late'}, worst delay {probe.max_excess:.1%}"
+            + (f"; most delayed {task.most_delayed}" if task.most_delayed else ""))
         probes, min_headway_s = ((probe,) if probe else ()), math.nan
     else:
         status, min_headway_s = search.status, search.min_headway_s

@@ -35,12 +35,13 @@ def make_authority(spec: RunSpec) -> AuthorityModel:
 
 def make_authorities(spec: RunSpec) -> list[AuthorityModel]:
     """Each train type's on-board model; the adhesion scheme's lowest-adhesion table stands in
-    until it looks up the adhesion ahead."""
-    plan, dt = spec.scheme, spec.step_length_s
+    until it looks up the adhesion ahead (each type's own statistical or adhesion tables,
+    capacity.run.statistical_plans)."""
+    plan, dt, n = spec.scheme, spec.step_length_s, len(spec.mix)
     if plan.sbd_table is not None:
-        return [SbdSupervisionModel(plan.sbd_table, dt)] * len(spec.mix)
+        return [SbdSupervisionModel(t, dt) for t in plan.type_sbd_tables(n)]
     if plan.adhesion_tables is not None:
-        return [SbdSupervisionModel(plan.adhesion_tables.tables[0], dt)] * len(spec.mix)
+        return [SbdSupervisionModel(t.tables[0], dt) for t in plan.type_adhesion_tables(n)]
     if plan.kind.separation is Separation.WORST_CASE_SBD:
         top_mps = spec.mas_mps * MAX_SPEED_FACTOR
         return [SbdSupervisionModel.from_parameters(p, top_mps, dt) for p in spec.mix_sbds]

@@ -14,10 +14,7 @@ from typing import Final
 
 from capacity.adhesion.estimator import AdhesionEstimator
 from capacity.adhesion.field import AdhesionField, AdhesionZone, ContaminantSensor
-from capacity.adhesion.map import MapRules
 from capacity.braking.ieee1698 import Ieee1698Parameters, sbd_distance_m
-from capacity.braking.sbd_table import adhesion_tables, statistical_table
-from capacity.core.errors import StudyError
 from capacity.core.units import m_to_ft
 from capacity.model.schemes import SchemeKind, Separation
 from capacity.model.stock import RollingStock
@@ -30,12 +27,20 @@ from capacity.run.spec import (
     AdhesionSetup,
     RunSpec,
     SchemePlan,
+    StopTime,
     Timetable,
+    TrainSchedule,
     built_network,
+)
+from capacity.run.statistical_plans import (
+    SbdTrain,
+    SbdTrains,
+    nominal_braking_warning,
+    statistical_plan,
+    statistical_warnings,
 )
 from capacity.study.adhesion import AdhesionConfig
 from capacity.study.ptc import PtcConfig
-from capacity.study.sbd_config import load_sbd_study
 from capacity.study.sbd_sources import TrainSbd, train_sbd
 from capacity.study.schema import Study
 from capacity.study.schemes import (
@@ -98,6 +103,7 @@ def corridor_of(study: Study) -> CorridorSpec:
         mas_mps=n.mas_mps,
         entry_track_m=n.entry_track_m,
         exit_track_m=n.exit_track_m,
+        platform_length_m=n.platform_length_m,
         speed_limits=n.speed_limits,
         gradients=n.gradients,
         curves=n.curves,
@@ -134,9 +140,13 @@ def sbd_of(study: Study) -> Ieee1698Parameters:
 def sbd_warnings(study: Study) -> list[str]:
     """What ``validate`` and ``run`` warn of in the trains' SBDs: parameters borrowed from
     the LRV (another train's safety case), a nominal emergency rate taken as the guaranteed
-    one, and (a generated line) an SBD at the MAS longer than the station spacing."""
-    if not _uses_ieee_sbd(study):
-        return []
+    one, and (a generated line) an SBD at the MAS longer than the station spacing; the
+    statistical and adhesion SBDs' in capacity.run.statistical_plans."""
+    worst = _worst_case_warnings(study) if _uses_ieee_sbd(study) else []
+    return list(dict.fromkeys(worst + statistical_warnings(study)))
+
+
+def _worst_case_warnings(study: Study) -> list[str]:
     warnings, trains = [], {t.train: t for t in study.train_sbds()}
     for t in trains.values():
         if t.borrowed:
@@ -144,9 +154,7 @@ def sbd_warnings(study: Study) -> list[str]:
                             "from the LRV of Thurston 2012 §3.2, another train's values; give "
                             "its own in [sbd] or the train's sbd")
         if t.nominal_braking:
-            warnings.append(f"train {t.train!r}: its SBD brakes at its nominal emergency rate "
-                            f"({t.parameters.brake_rate_mps2:g} m/s²), none is given as "
-                            "guaranteed; give guaranteed_decel_mps2")
+            warnings.append(nominal_braking_warning(t.train, t.parameters.brake_rate_mps2))
     if study.network.folder is None:
         spacing_m = study.network.station_spacing_m
         for t in trains.values():
@@ -160,7 +168,8 @@ def sbd_warnings(study: Study) -> list[str]:
 def _uses_ieee_sbd(study: Study) -> bool:
     """Whether a scheme runs on the IEEE 1698 SBD: moving-block-worst-case's supervision, or
     fixed blocks on a generated line whose length follows from the SBD (the statistical and
-    adhesion schemes take theirs from their sbd_config, ETCS and PTC their own curves)."""
+    adhesion schemes' SBDs are their sbd_config's made the train's, ETCS and PTC have their
+    own curves)."""
     return any(isinstance(s, MovingBlockConfig) or (
         isinstance(s, FixedBlockConfig) and study.network.folder is None
         and s.block_length_m is None and s.signal_positions_m is None)
@@ -176,14 +185,20 @@ def sbd_sources_of(study: Study) -> TrainSbd:
 
 def scheme_plan(
     config: AnySchemeConfig, sbd: Ieee1698Parameters, mas_mps: float, step_length_s: float = 1.0,
-    stock: RollingStock | None = None,
+    stock: RollingStock | None = None, trains: SbdTrains | None = None,
 ) -> SchemePlan:
-    """Resolve a scheme's configuration; the moving-block SBD tables are computed here."""
+    """Resolve a scheme's configuration; the moving-block SBD tables are computed here, for
+    each of ``trains`` (capacity.run.statistical_plans.sbd_trains; None: ``stock`` alone, as
+    the library has it)."""
     label = scheme_label(config)
     if isinstance(config, MovingBlockConfig | MovingBlockPtcConfig | MovingBlockEtcsConfig):
         return SchemePlan(SchemeKind(config.type), label, margin_m=config.margin_m)
     if isinstance(config, MovingBlockStatisticalConfig | MovingBlockAdhesionConfig):
-        return _statistical_plan(config, mas_mps * MAX_SPEED_FACTOR, step_length_s, stock)
+        if trains is None:
+            if stock is None:
+                raise ValueError(f"{label}: a statistical SBD needs the train it is made for")
+            trains = SbdTrains(SbdTrain.of_stock(stock))
+        return statistical_plan(config, trains, mas_mps * MAX_SPEED_FACTOR, step_length_s)
     block_m = config.block_length_m
     if block_m is None and config.signal_positions_m is None:
         block_m = float(sbd_distance_m(mas_mps, sbd)) / max(config.aspects - 2, 1)
@@ -196,36 +211,6 @@ def scheme_plan(
         overlap_m=config.overlap_m,
         route_setting_s=config.route_setting_s,
         release=config.release,
-    )
-
-
-def _statistical_plan(
-    config: MovingBlockStatisticalConfig | MovingBlockAdhesionConfig,
-    max_speed_mps: float,
-    step_length_s: float,
-    stock: RollingStock | None,
-) -> SchemePlan:
-    sbd_study = load_sbd_study(Path(config.sbd_config))
-    model, target = sbd_study.model, sbd_study.target_probability
-    label = scheme_label(config)
-    if isinstance(config, MovingBlockStatisticalConfig):
-        table = statistical_table(model, target, max_speed_mps, step_length_s)
-        return SchemePlan(SchemeKind(config.type), label, margin_m=config.margin_m, sbd_table=table,
-                          target_probability=target)
-    if model.adhesion is None:
-        raise StudyError(config.sbd_config, "distributions.braking",
-                         "moving-block-adhesion needs an adhesion braking table")
-    if stock is not None:
-        capped = dataclasses.replace(model.adhesion, max_decel_mps2=stock.emergency_decel_mps2)
-        model = dataclasses.replace(model, adhesion=capped)
-    return SchemePlan(
-        SchemeKind(config.type),
-        label,
-        margin_m=config.margin_m,
-        adhesion_tables=adhesion_tables(model, target, max_speed_mps, step_length_s),
-        map_rules=MapRules(config.segment_m, config.confirmations),
-        rain_start_s=config.rain_start_s,
-        target_probability=target,
     )
 
 
@@ -277,6 +262,7 @@ def timetable_of(study: Study, headway_s: float | None = None) -> Timetable:
         phases=tuple((d, t.phases[d]) for d in t.directions if d in t.phases),
         layover_s=t.layover_s,
         priorities=tuple((d, t.priorities[d]) for d in t.directions if d in t.priorities),
+        schedules=_schedules(study),
     )
 
 
@@ -284,6 +270,16 @@ def _departures(study: Study) -> tuple[tuple[float, str, int], ...]:
     names = list(dict.fromkeys(d.train for d in study.timetable.departures))
     return tuple((d.time_s, d.direction, names.index(d.train))
                  for d in study.timetable.departures)
+
+
+def _schedules(study: Study) -> tuple[TrainSchedule, ...]:
+    """The given trains' names and stop schedules (none while no train has either: the run
+    keys of the timetables without them stay what they were)."""
+    given = study.timetable.departures
+    if not any(d.name or d.stops for d in given):
+        return ()
+    return tuple(TrainSchedule(d.name or "", tuple(StopTime(s.stop, s.dwell_s, s.until_s)
+                                                   for s in d.stops)) for d in given)
 
 
 def lone_run_groups(study: Study, scheme: SchemePlan) -> list[tuple[str, ...] | None]:
@@ -317,7 +313,8 @@ def run_spec(
     ``offset_s`` (the scan search); ``n_trains=1`` gives the unimpeded run."""
     timetable = dataclasses.replace(timetable_of(study, headway_s), offset_s=offset_s)
     if n_trains is not None:  # a lone train: the generated timetable, not the given one
-        timetable = dataclasses.replace(timetable, trains_per_direction=n_trains, departures=())
+        timetable = dataclasses.replace(timetable, trains_per_direction=n_trains, departures=(),
+                                        schedules=())
     # the offset is named only when there is one: the runs without keep their keys
     offset = f", offset {offset_s:g} s" if offset_s else ""
     run_id = (

@@ -14,6 +14,8 @@ table              one row per
 ``run_times``      train of every run: scheduled departure to last station
 ``approaches``     MA approach of every run: the smallest margin under the true adhesion
 ``trajectories``   train x step of the report runs (the minimum headway of each scheme)
+``train_delays``   (only for a given timetable) train x stop x event (arrival, departure) of
+                   its run per scheme: scheduled and actual time, delay (capacity.run.delays)
 =================  =============================================================================
 
 ``summary``, ``sweep`` and ``scan`` carry the sweep point's axis values as columns and its label
@@ -31,6 +33,7 @@ from pathlib import Path
 
 import pandas as pd
 
+from capacity.run.delays import delay_frame
 from capacity.run.engine import StudyResult
 from capacity.run.records import RunRecords
 from capacity.run.tables import scan_frame, summary_frame, sweep_frame
@@ -79,10 +82,28 @@ def _per_run(result: StudyResult, frame_of: Callable[[RunRecords], pd.DataFrame]
     return pd.concat(frames, ignore_index=True) if frames else pd.DataFrame()
 
 
+def train_delays_table(result: StudyResult) -> pd.DataFrame:
+    """Each given train's delays in every scheme's timetable run, by point and scheme, then
+    capacity.run.delays.SORT_KEY (empty without a given timetable)."""
+    frames = []
+    for point, scheme in result.results:
+        key = result.report_runs.get((point.label, scheme.plan.label))
+        if not point.study.timetable.departures or key not in result.records:
+            continue
+        lone = [result.records[r.key] for r in result.runs
+                if r.purpose == "unimpeded" and r.point == point.label
+                and r.scheme == scheme.plan.label and r.key in result.records]
+        frame = delay_frame(point.study, result.records[key], lone)
+        frames.append(frame.assign(point=point.label, scheme=scheme.plan.label))
+    return pd.concat(frames, ignore_index=True) if frames else pd.DataFrame()
+
+
 def tables(result: StudyResult) -> dict[str, pd.DataFrame]:
     """Every table of the module docstring."""
     report_keys = set(result.report_runs.values())
     scans = {"scan": scan_table(result)} if any(r.scan for _, r in result.results) else {}
+    delays = train_delays_table(result)
+    given = {"train_delays": delays} if not delays.empty else {}
     return {
         "summary": summary_table(result),
         "sweep": sweep_table(result),
@@ -92,6 +113,7 @@ def tables(result: StudyResult) -> dict[str, pd.DataFrame]:
         "run_times": _per_run(result, RunRecords.run_time_frame),
         "approaches": _per_run(result, RunRecords.approach_frame),
         "trajectories": _per_run(result, RunRecords.trajectory_frame, report_keys),
+        **given,
     }
 
 

@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import Final, Literal
+from typing import Final, Literal, TypeVar
 
 from capacity.adhesion.estimator import AdhesionEstimator
 from capacity.adhesion.field import AdhesionField, ContaminantSensor
@@ -28,6 +28,8 @@ from networks.user import UserLine, user_network
 #: vType maxSpeed and the top of every SBD table, as a multiple of the MAS: only the
 #: controller limits the speed.
 MAX_SPEED_FACTOR: Final = 1.5
+_T = TypeVar("_T")
+
 
 @dataclass(frozen=True, slots=True)
 class SchemePlan:
@@ -39,14 +41,17 @@ class SchemePlan:
     block_length_m: float | None = None
     signal_positions_m: tuple[float, ...] | None = None
     margin_m: float = 0.0
-    sbd_table: SbdTable | None = None  # moving-block-statistical
-    adhesion_tables: AdhesionTables | None = None  # moving-block-adhesion
+    sbd_table: SbdTable | None = None  # moving-block-statistical: the study train's
+    adhesion_tables: AdhesionTables | None = None  # moving-block-adhesion: the study train's
     map_rules: MapRules | None = None  # moving-block-adhesion
     rain_start_s: float | None = None  # moving-block-adhesion: overrides the study's rain
     target_probability: float | None = None
     overlap_m: float = 0.0  # fixed block: the track beyond a signal that must be free too
     route_setting_s: float = 0.0  # fixed block: how long a signal's route takes to set
     release: Literal["sectional", "route"] = "sectional"  # fixed block: the interlocking's
+    # a train mix: each type's tables in the mix's order (capacity.study.statistical_sources)
+    mix_sbd_tables: tuple[SbdTable, ...] = ()
+    mix_adhesion_tables: tuple[AdhesionTables, ...] = ()
 
     def __post_init__(self) -> None:
         if not (math.isfinite(self.route_setting_s) and self.route_setting_s >= 0.0):
@@ -57,10 +62,31 @@ class SchemePlan:
             raise ValueError(f"{self.label}: route_setting_s and release are for fixed block")
 
     def __repr__(self) -> str:
-        """The dataclass repr, without ``overlap_m``, ``route_setting_s`` and ``release`` while
-        they are at their defaults (run keys hash the repr: the plans without them keep theirs)."""
-        defaults = {"overlap_m": 0.0, "route_setting_s": 0.0, "release": "sectional"}
+        """The dataclass repr, without ``overlap_m``, ``route_setting_s``, ``release`` and the
+        mix's tables while they are at their defaults (run keys hash the repr: the plans without
+        them keep theirs)."""
+        defaults = {"overlap_m": 0.0, "route_setting_s": 0.0, "release": "sectional",
+                    "mix_sbd_tables": (), "mix_adhesion_tables": ()}
         return repr_without(self, {k for k, v in defaults.items() if getattr(self, k) == v})
+
+    def type_sbd_tables(self, n_types: int) -> tuple[SbdTable, ...]:
+        """Each of the ``n_types`` train types' statistical table (the study train's without a
+        mix); () for another scheme."""
+        if self.mix_sbd_tables:
+            return _of_mix(self.label, self.mix_sbd_tables, n_types)
+        return () if self.sbd_table is None else (self.sbd_table,) * n_types
+
+    def type_adhesion_tables(self, n_types: int) -> tuple[AdhesionTables, ...]:
+        """Each of the ``n_types`` train types' adhesion tables, as ``type_sbd_tables``."""
+        if self.mix_adhesion_tables:
+            return _of_mix(self.label, self.mix_adhesion_tables, n_types)
+        return () if self.adhesion_tables is None else (self.adhesion_tables,) * n_types
+
+
+def _of_mix(label: str, tables: tuple[_T, ...], n_types: int) -> tuple[_T, ...]:
+    if len(tables) != n_types:
+        raise ValueError(f"{label}: tables for {len(tables)} train types, not {n_types}")
+    return tables
 
 
 @dataclass(frozen=True, slots=True)
@@ -76,6 +102,30 @@ class AdhesionSetup:
     estimator: AdhesionEstimator
     observation_noise_sd: float
     observe_accel_mps2: float
+
+
+@dataclass(frozen=True, slots=True)
+class StopTime:
+    """A given train's schedule at a stop after its first (a station id of its route): its
+    least dwell there (None: the line's) and when it may leave at the earliest (None: once
+    its dwell is over)."""
+
+    stop: str
+    dwell_s: float | None = None
+    until_s: float | None = None
+
+    def __post_init__(self) -> None:
+        for value in (self.dwell_s, self.until_s):
+            if value is not None and not (math.isfinite(value) and value >= 0.0):
+                raise ValueError(f"{self.stop}: dwell_s and until_s must be finite and >= 0")
+
+
+@dataclass(frozen=True, slots=True)
+class TrainSchedule:
+    """A given train's name ("": ``<direction>_<k>``) and its schedule at its later stops."""
+
+    name: str = ""
+    stops: tuple[StopTime, ...] = ()
 
 
 @dataclass(frozen=True, slots=True)
@@ -105,10 +155,27 @@ class Timetable:
     layover_s: float | None = None
     # (direction, priority): higher first where trains claim track at once (others 0)
     priorities: tuple[tuple[str, int], ...] = ()
+    # the given trains' names and schedules, one per departure (or none)
+    schedules: tuple[TrainSchedule, ...] = ()
 
     def __post_init__(self) -> None:
         if not self.offset_s >= 0.0:  # also refuses NaN
             raise ValueError(f"offset_s must be >= 0, not {self.offset_s}")
+        if self.schedules and len(self.schedules) != len(self.departures):
+            raise ValueError("schedules: one per departure, or none")
+
+    def given_ids(self) -> tuple[str, ...]:
+        """The vehicle id of each given departure, in the order of ``departures``: its
+        schedule's name, else ``<direction>_<k>`` numbering each direction's trains in
+        timetable order."""
+        ids = [""] * len(self.departures)
+        count: dict[str, int] = {}
+        for i in sorted(range(len(self.departures)), key=lambda i: self.departures[i]):
+            direction = self.departures[i][1]
+            k = count[direction] = count.get(direction, -1) + 1
+            name = self.schedules[i].name if self.schedules else ""
+            ids[i] = name or f"{direction}_{k:03d}"
+        return tuple(ids)
 
     def shift_s(self, direction: str) -> float:
         """How far after k * headway_s train k of ``direction`` departs."""
@@ -119,6 +186,7 @@ class Timetable:
         hidden = {"offset_s"} if self.offset_s == 0.0 else set()
         hidden |= set() if self.phases else {"phases"}
         hidden |= set() if self.priorities else {"priorities"}
+        hidden |= set() if self.schedules else {"schedules"}
         return repr_without(self, hidden | ({"layover_s"} if self.layover_s is None else set()))
 
 

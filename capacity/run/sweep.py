@@ -19,6 +19,7 @@ from capacity.ptc.driving import penalty_separation_m
 from capacity.run.plans import open_rail_mu, sbd_of, scheme_plan, stock_of
 from capacity.run.records import RunRecords
 from capacity.run.spec import SchemePlan
+from capacity.run.statistical_plans import sbd_trains
 from capacity.study.schema import Study
 
 
@@ -86,8 +87,9 @@ def analytic_tph(study: Study, plan: SchemePlan) -> float:
 def separation_m(study: Study, plan: SchemePlan) -> float:
     """SBD at the MAS (moving block) or the (mean) block length (fixed block).
 
-    The statistical and adhesion SBDs are their on-board tables' values at the MAS, the
-    adhesion one for open rail (no zone) in the scheme's weather once any rain has set in.
+    The statistical and adhesion SBDs are the study train's on-board tables' values at the MAS
+    (as the worst-case SBD is the study train's), the adhesion one for open rail (no zone) in
+    the scheme's weather once any rain has set in.
     """
     return _SEPARATION_M[plan.kind.separation](study, plan, study.network.mas_mps)
 
@@ -128,4 +130,5 @@ def _mean_block_m(plan: SchemePlan) -> float:
 def plans_of(study: Study) -> list[SchemePlan]:
     sbd = sbd_of(study)
     mas, dt, stock = study.network.mas_mps, study.simulation.step_length_s, stock_of(study)
-    return [scheme_plan(s, sbd, mas, dt, stock) for s in study.schemes]
+    trains = sbd_trains(study)
+    return [scheme_plan(s, sbd, mas, dt, stock, trains) for s in study.schemes]

@@ -10,8 +10,9 @@ A key path names a scalar key from the top of the study: dotted table names, and
 the i-th entry of a list (``schemes[0]``, ``adhesion.zones[1]``, ``signal_positions_m[2]``).
 Each value is written and validated as it would be at that key, units included.  Not
 sweepable: ``sweep.*`` (the sweep itself), ``simulation.seed`` (use ``seeds``), a scheme
-itself or its ``type``, ``label`` and ``sbd_config`` (add another ``[[schemes]]``), and the
-study's ``name``, ``description``, ``outputs.*`` and ``simulation.jobs``.  An axis under
+itself or its ``type``, ``label`` and ``sbd_config`` (add another ``[[schemes]]``),
+``timetable.route_file`` and ``route_file_types`` (read on loading), and the study's
+``name``, ``description``, ``outputs.*`` and ``simulation.jobs``.  An axis under
 ``[adhesion]`` in a study without one creates that table with its defaults.
 
 ``timetable.headway_s`` may be an axis, but it changes no result: every scheme's headway is
@@ -108,6 +109,8 @@ def _refusal(names: Sequence[str]) -> str | None:
         return "list the seeds in sweep.seeds instead"
     if head == "schemes" and (len(names) == 1 or leaf in ("type", "label", "sbd_config")):
         return "a scheme's identity cannot be swept; add another [[schemes]] instead"
+    if tuple(names[:2]) in (("timetable", "route_file"), ("timetable", "route_file_types")):
+        return "the route file is read once, on loading; make a study per file instead"
     return None
 
 
@@ -311,10 +314,16 @@ def describe_study(path: Path | str, study: Study) -> str:
     per_task, detail = _search_runs(study)
     n_schemes, n_points = len(study.schemes), len(points)
     n_seeds = len(sweep.seeds or (study.simulation.seed,))
-    return (f"{path}: ok, {_count(n_schemes, 'scheme')}, {_count(n_points, 'sweep point')} "
-            f"({_count(len(sweep.axes), 'axis', 'axes')} x {_count(n_seeds, 'seed')}), "
-            f"about {n_schemes * n_points * per_task} runs' worth of headway search (per "
-            f"scheme and point: 1 unimpeded, {detail})")
+    head = (f"{path}: ok, {_count(n_schemes, 'scheme')}, {_count(n_points, 'sweep point')} "
+            f"({_count(len(sweep.axes), 'axis', 'axes')} x {_count(n_seeds, 'seed')}), ")
+    given = study.timetable.departures
+    if given:  # a given timetable: one run of it per scheme and point, no search
+        route_file = study.timetable.route_file
+        source = f" from {Path(route_file).name}" if route_file else ""
+        return head + (f"a given timetable of {_count(len(given), 'train')}{source}: one run "
+                       "per scheme and point, after the unimpeded ones")
+    return head + (f"about {n_schemes * n_points * per_task} runs' worth of headway search "
+                   f"(per scheme and point: 1 unimpeded, {detail})")
 
 
 def _search_runs(study: Study) -> tuple[int, str]:

@@ -17,7 +17,9 @@ from capacity.core.quantities import (
     Metres,
     MetresPerSecond,
     MetresPerSecondSquared,
+    Newtons,
     Seconds,
+    Watts,
 )
 
 POSITIVE: Final = Field(gt=0, allow_inf_nan=False)
@@ -31,6 +33,9 @@ NonNegativeSpeed = Annotated[MetresPerSecond, NON_NEGATIVE]
 PositiveAcceleration = Annotated[MetresPerSecondSquared, POSITIVE]
 NonNegativeAcceleration = Annotated[MetresPerSecondSquared, NON_NEGATIVE]
 PositiveMass = Annotated[Kilograms, POSITIVE]
+PositiveForce = Annotated[Newtons, POSITIVE]
+NonNegativeForce = Annotated[Newtons, NON_NEGATIVE]
+PositivePower = Annotated[Watts, POSITIVE]
 NonNegativeFloat = Annotated[float, NON_NEGATIVE]
 
 

@@ -1,4 +1,5 @@
-"""Loading a study file: validation, relative paths resolved, labels and sweep points checked.
+"""Loading a study file: validation, relative paths resolved, a route file read into the
+timetable (capacity.study.route_timetable), labels and sweep points checked.
 
 ``load_study`` is the only entry point; any problem a user can make is one StudyError naming
 the file and the key (the schema: capacity.study.schema; the points: capacity.study.axes).
@@ -14,6 +15,7 @@ from pydantic import ValidationError
 from capacity.core.errors import StudyError
 from capacity.core.toml_input import read_toml
 from capacity.study.axes import AxisError, sweep_points
+from capacity.study.route_timetable import with_route_file
 from capacity.study.schema import Study, described_error
 from capacity.study.schemes import (
     MovingBlockAdhesionConfig,
@@ -34,7 +36,7 @@ def load_study(path: Path) -> Study:
         err = exc.errors()[0]
         raise StudyError(str(path), *described_error(err)) from None
     _check_labels(path, study)
-    study = _with_resolved_paths(path, study)
+    study = with_route_file(path, _with_resolved_paths(path, study))
     _check_sweep_points(path, study)
     return study
 

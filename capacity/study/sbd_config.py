@@ -1,10 +1,11 @@
 """The ``capacity sbd`` CONFIG file (TOML): a statistical SBD study, Thurston ch. 4-7.
 
-All references are to Thurston 2012.  The file gives the IEEE 1698 worst-case
-values (``[parts]``, §3.2), the safety target (``[safety]``, ch. 4), the discrete distributions
-that replace some worst-case values (``[distributions]``, §5.2-5.3) and, optionally, braking
-from adhesion known ahead (``[distributions.braking]``, §6.7, Table 4).  Values carry the US
-units of the dissertation in their key names; they are converted to SI here, once.
+All references are to Thurston 2012.  The file gives the IEEE 1698 worst-case values
+(``[parts]``, §3.2) of the train it names (``train``, the LRV by default), the safety target
+(``[safety]``, ch. 4), the discrete distributions that replace some worst-case values
+(``[distributions]``, §5.2-5.3) and, optionally, braking from adhesion known ahead
+(``[distributions.braking]``, §6.7, Table 4).  Values carry the US units of the dissertation
+in their key names; they are converted to SI here, once.
 
 Validated with pydantic, so that every error names the file, the key path and the problem;
 ``load_sbd_study`` is the only entry point and raises :class:`capacity.core.errors.StudyError` for
@@ -193,6 +194,7 @@ class SbdFile(_Strict):
 
     name: str | None = None  # default: the file's stem
     description: str = ""
+    train: str = "lrv"  # the train [parts] and [distributions] describe (§3.2's: the LRV)
     parts: PartsConfig = PartsConfig()
     safety: SafetyConfig
     distributions: DistributionsConfig = DistributionsConfig()
@@ -203,7 +205,8 @@ class SbdFile(_Strict):
 class SbdStudy:
     """A resolved CONFIG: the statistical model at the MAS and the target it must meet (SI).
 
-    ``factor_keys`` maps each factor of ``model`` to the CONFIG key it came from.
+    ``factor_keys``: each factor's CONFIG key; ``train``, ``parts_given``: the train the values
+    describe, the parameters [parts] gives (what a study's trains take: statistical_sources).
     """
 
     name: str
@@ -214,6 +217,8 @@ class SbdStudy:
     grid: Grid
     factor_keys: tuple[tuple[str, str], ...] = ()
     description: str = ""
+    train: str = "lrv"
+    parts_given: frozenset[str] = frozenset()
 
     def __post_init__(self) -> None:
         if not (math.isfinite(self.speed_mps) and self.speed_mps > 0.0):
@@ -250,6 +255,9 @@ def load_sbd_study(path: Path) -> SbdStudy:
         grid=Grid(config.grid.speed_step_mps, config.grid.distance_step_m),
         factor_keys=tuple((f.name, key) for key, f in keyed),
         description=config.description,
+        train=config.train,
+        parts_given=frozenset(_PART_FIELDS[k][0] for k in config.parts.model_fields_set
+                              if k != "mas_mph"),
     )
 
 
@@ -387,7 +395,5 @@ def _gaussian_offsets(path: Path, sigma_ft: float, step_ft: float, target: float
     return Factor.of("offset_m", zip(offsets.offsets_m, offsets.probabilities, strict=True))
 
 
-def _adhesion(braking: BrakingConfig | None) -> AdhesionBraking | None:
-    if braking is None:
-        return None
-    return AdhesionBraking(mphps_to_mps2(braking.build_up_rate_mphps), braking.formula)
+def _adhesion(b: BrakingConfig | None) -> AdhesionBraking | None:
+    return None if b is None else AdhesionBraking(mphps_to_mps2(b.build_up_rate_mphps), b.formula)

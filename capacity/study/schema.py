@@ -67,6 +67,8 @@ class NetworkConfig(StrictModel):
     mas_mps: PositiveSpeed = 22.352
     entry_track_m: PositiveMetres = 400.0
     exit_track_m: PositiveMetres = 2500.0
+    # every platform of the generated line (a user network's come from its trainStops)
+    platform_length_m: PositiveMetres = 250.0
     # line generator sections (networks.corridor.CorridorSpec), chainage from the first station
     speed_limits: tuple[tuple[NonNegativeMetres, PositiveMetres, PositiveSpeed], ...] = ()
     gradients: tuple[tuple[NonNegativeMetres, PositiveMetres, float], ...] = ()
@@ -97,12 +99,34 @@ class NetworkConfig(StrictModel):
 RouteName = Annotated[str, Field(pattern=r"^[A-Za-z0-9_-]+$", max_length=64)]
 
 
+class StopTimeConfig(StrictModel):
+    """A given train's schedule at one of its stops after its first (a trainStop id of its
+    direction): scheduled arrival, scheduled departure (it does not leave before), least dwell
+    (default: the line's)."""
+
+    stop: Annotated[str, Field(min_length=1)]
+    arrival_s: NonNegativeSeconds | None = None
+    until_s: NonNegativeSeconds | None = None
+    dwell_s: NonNegativeSeconds | None = None
+
+    @model_validator(mode="after")
+    def _in_order(self) -> StopTimeConfig:
+        if self.arrival_s is not None and self.until_s is not None and (
+                self.until_s < self.arrival_s):
+            raise ValueError(f"{self.stop}: until_s is before arrival_s")
+        return self
+
+
 class DepartureConfig(StrictModel):
-    """One train of a given timetable: when it leaves its first station, which way, which train."""
+    """One train of a given timetable: when it leaves its first station, which way, which train;
+    optionally its name and its schedule at its later stops (capacity.study.route_timetable
+    writes these from a SUMO route file)."""
 
     time_s: NonNegativeSeconds
     direction: RouteName
     train: str = "rolling_stock"  # as in mix: "rolling_stock", a [stocks] key or a library name
+    name: Annotated[str, Field(min_length=1, max_length=128)] | None = None  # in the tables
+    stops: tuple[StopTimeConfig, ...] = ()  # its stops after its first, in running order
 
 
 class TimetableConfig(StrictModel):
@@ -123,6 +147,10 @@ class TimetableConfig(StrictModel):
     mix: tuple[str, ...] = ()
     # a given timetable instead of the headway search: evaluated as it stands
     departures: tuple[DepartureConfig, ...] = ()
+    # or a SUMO route file (.rou.xml, relative to the study file) as the given timetable, its
+    # vTypes mapped to trains (capacity.study.route_timetable): read into departures on loading
+    route_file: Annotated[str, Field(min_length=1)] | None = None
+    route_file_types: dict[str, str] = Field(default_factory=dict)
     # a route's trains go before others' where both claim track at once (higher first; 0)
     priorities: dict[RouteName, int] = Field(default_factory=dict)
     # at a terminal: the least time from a train's arrival to its leaving as the next service
@@ -137,6 +165,7 @@ class TimetableConfig(StrictModel):
             if d.direction not in self.directions:
                 raise ValueError(f"departures[{i}]: direction {d.direction!r} is not one of "
                                  f"directions {list(self.directions)}")
+        self._check_given()
         if len(set(self.directions)) != len(self.directions):
             raise ValueError(f"directions: each route once, not {list(self.directions)}")
         for key in ("phases", "priorities"):
@@ -144,6 +173,21 @@ class TimetableConfig(StrictModel):
                 raise ValueError(f"{key}: {unknown} are not among directions "
                                  f"{list(self.directions)}")
         return self
+
+    def _check_given(self) -> None:
+        """Named trains (all or none, distinct), schedules only where trains stop, a route
+        file's types only with one, and no mix beside a route file."""
+        names = [d.name for d in self.departures if d.name is not None]
+        if names and len(names) != len(self.departures):
+            raise ValueError("departures: name every train or none")
+        if len(set(names)) != len(names):
+            raise ValueError(f"departures: train names must be distinct, not {names}")
+        if not self.stop_at_stations and any(d.stops for d in self.departures):
+            raise ValueError("departures: stops need stop_at_stations = true")
+        if self.route_file is not None and self.mix:
+            raise ValueError("route_file names each train's type: no mix with it")
+        if self.route_file_types and self.route_file is None:
+            raise ValueError("route_file_types maps a route_file's vTypes: give route_file")
 
 
 Seed = Annotated[StrictInt, Field(ge=0)]
@@ -245,10 +289,19 @@ class Study(StrictModel):
     @model_validator(mode="after")
     def _mix_known(self) -> Study:
         for i, name in enumerate(self._train_names):
-            if name != "rolling_stock" and name not in self.stocks and name not in BUILT_IN_STOCK:
+            if not self.is_train_name(name):
                 raise ValueError(f"timetable.mix[{i}]: unknown train {name!r}; use "
                                  "'rolling_stock', a [stocks] key or a library train")
+        for vtype, name in self.timetable.route_file_types.items():
+            if not self.is_train_name(name):
+                raise ValueError(f"timetable.route_file_types.{vtype}: unknown train {name!r}; "
+                                 "use 'rolling_stock', a [stocks] key or a library train")
         return self
+
+    def is_train_name(self, name: str) -> bool:
+        """Whether ``name`` names a train as mix does: "rolling_stock", a [stocks] key, a
+        library train."""
+        return name == "rolling_stock" or name in self.stocks or name in BUILT_IN_STOCK
 
     @model_validator(mode="after")
     def _etcs_consistent(self) -> Study:

@@ -44,7 +44,10 @@ start from the starter counts as delay.
 The braking is matched: the train brakes at one rate, service = emergency = DECEL_MPS2
 (SUMO's vType ``decel`` is the emergency rate, traci_control.routes.vtype_xml), so SUMO's
 driver and ours (the fixed-block driver's service curve, no reaction time, no margin) brake
-alike.
+alike.  So is the traction: the train is a custom one with the LRV's values and no traction
+data, so that ours, like SUMO's Krauss vType, accelerates at its constant maximum (the LRV's
+2 mphps) and not along the LRV's tractive-effort curve (docs/models/traction.md), which plain
+SUMO's vType cannot follow.
 """
 
 from __future__ import annotations
@@ -61,7 +64,7 @@ from typing import Any, Final
 import sumolib
 
 from capacity.core.units import ft_to_m, mphps_to_mps2
-from capacity.model.stock import LRV_TRAIN_LENGTH_FT, SERVICE_BRAKE_MPHPS
+from capacity.model.stock import LRV_TRAIN_LENGTH_FT, SERVICE_BRAKE_MPHPS, lrv
 from capacity.model.track import TrackDatabase
 from capacity.run.engine import Engine, run_study
 from capacity.run.executors import LocalExecutor, Simulate
@@ -104,15 +107,18 @@ class Layout:
     aspects: int = 2
 
     def study(self) -> Study:
-        """One scheme, fixed block of ``aspects`` (2) at ``block_length_m``, braking matched
-        to SUMO's."""
+        """One scheme, fixed block of ``aspects`` (2) at ``block_length_m``, braking and
+        traction matched to SUMO's."""
         layover = {} if self.layover_s is None else {"layover_s": self.layover_s}
+        like_lrv = lrv(self.length_m)
         return Study.model_validate({
             "name": "sumo-crosscheck",
             "network": dict(self.network),
-            "rolling_stock": {"name": "lrv", "length_m": self.length_m,
+            "rolling_stock": {"name": "custom", "length_m": self.length_m,
+                              "max_accel_mps2": like_lrv.max_accel_mps2,
                               "service_decel_mps2": DECEL_MPS2,
-                              "emergency_decel_mps2": DECEL_MPS2},
+                              "emergency_decel_mps2": DECEL_MPS2,
+                              "mass_kg": like_lrv.mass_kg},
             "timetable": {"trains_per_direction": self.trains, "dwell_s": self.dwell_s,
                           "directions": list(self.directions),
                           "stop_at_stations": self.stopping, **layover},
