@@ -7,7 +7,7 @@ docs/models/sumo.md).
 
 from __future__ import annotations
 
-import pickle
+from multiprocessing.reduction import ForkingPickler
 
 from capacity.core.errors import WorkerError
 from capacity.run.records import RunRecords
@@ -29,10 +29,11 @@ def simulate(spec: RunSpec) -> RunRecords:
 
 
 def portable(exc: Exception) -> Exception:
-    """``exc`` itself if it pickles, else a WorkerError with its type and message (the
-    worker's traceback, the original's included, comes along as text)."""
+    """``exc`` itself if it pickles (as the worker pool sends it back: multiprocessing's
+    ForkingPickler), else a WorkerError with its type and message (the worker's traceback,
+    the original's included, comes along as text)."""
     try:
-        pickle.loads(pickle.dumps(exc))
+        ForkingPickler.loads(ForkingPickler.dumps(exc))
     except Exception:
         return WorkerError(f"{type(exc).__module__}.{type(exc).__name__}: {exc}")
     return exc

@@ -13,13 +13,14 @@ emergency braking and the enforcement decisions, TTCI PBEA v3.3 (``capacity.apps
 speeds EBI, SBI, W and P by Friman's merged-table algorithm (``capacity.apps.etcs_case``).
 
 Exit codes: 0 done; 1 a run failed (the others finish and are reported) or SUMO could not run;
-2 bad input (one line naming the file and the field, nothing written); 130 interrupted.
+2 bad input (one line naming the file and the field, nothing written), or the output folder is
+in use by another ``capacity run`` (capacity.run.folder_lock); 130 interrupted (SIGINT), 143
+terminated (SIGTERM): the workers stopped, finished runs kept (capacity.apps.signals).
 """
 
 from __future__ import annotations
 
 import argparse
-import contextlib
 import json
 import os
 import sys
@@ -35,13 +36,15 @@ from capacity.apps.ptc_case import load_ptc_case
 from capacity.apps.ptc_report import evaluate_case, ptc_json, ptc_text
 from capacity.apps.ptc_report import write_plot as write_ptc_plot
 from capacity.apps.sbd_report import evaluate_sbd, sbd_json, sbd_text, write_plot
+from capacity.apps.signals import EXIT_SIGINT, EXIT_SIGTERM, Terminated, stop_on_signals
 from capacity.apps.study_run import check_networks, executor_for
 from capacity.core.errors import SafetyViolation, StudyError
 from capacity.output.figures import check_chart_path
 from capacity.output.sbd_parameters import sbd_parameters_frame, sbd_parameters_text
 from capacity.run.executors import Simulate
+from capacity.run.folder_lock import FolderBusy, locked_folder
 from capacity.run.plans import line_notes, sbd_warnings
-from capacity.run.results import load_table
+from capacity.run.results import TableError, load_table
 from capacity.run.statistical_plans import statistical_sbds
 from capacity.run.tables import console_table
 from capacity.study.axes import describe_study, sweep_points
@@ -97,7 +100,8 @@ def main(simulate: Simulate, argv: list[str] | None = None) -> int:
     args = _parser().parse_args(argv)
     try:
         if args.command == "run":
-            return _run(args, simulate)
+            with stop_on_signals():
+                return _run(args, simulate)
         return _COMMANDS[args.command](args)
     except StudyError as exc:
         print(f"capacity: error: {exc}", file=sys.stderr)
@@ -108,10 +112,14 @@ def main(simulate: Simulate, argv: list[str] | None = None) -> int:
     except RuntimeError as exc:  # netconvert failed or a worker process died
         print(f"capacity: error: {exc}", file=sys.stderr)
         return 1
+    except Terminated:
+        print("capacity: terminated; finished runs are kept, run again to resume",
+              file=sys.stderr)
+        return EXIT_SIGTERM
     except KeyboardInterrupt:
         print("capacity: interrupted; finished runs are kept, run again to resume",
               file=sys.stderr)
-        return 130
+        return EXIT_SIGINT
     except BrokenPipeError:  # stdout closed early (``| head``): stop quietly
         os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
         return 1
@@ -130,8 +138,12 @@ def _run(args: argparse.Namespace, simulate: Simulate) -> int:
     print(f"{study.name}: {len(study.schemes)} scheme(s) x {n_points} sweep point(s) "
           f"on {n_networks} network(s)")
     out_dir.mkdir(parents=True, exist_ok=True)
-    executor = executor_for(study, args.jobs, args.dask, simulate)
-    outcome = study_run.run(path, study, out_dir, executor, args.force)
+    try:
+        with locked_folder(out_dir):
+            executor = executor_for(study, args.jobs, args.dask, simulate)
+            outcome = study_run.run(path, study, out_dir, executor, args.force)
+    except FolderBusy as exc:
+        raise StudyError(str(path), "--out" if args.out else "outputs.dir", str(exc)) from None
     print(console_table(outcome.summary))
     print(sbd_parameters_text(sbd_parameters_frame(study.train_sbds(), statistical_sbds(study))))
     if outcome.failed_runs:
@@ -181,12 +193,23 @@ def _results(args: argparse.Namespace) -> int:
     """``capacity results OUT``: the summary of a finished study, from its tables."""
     try:
         summary = load_table(args.out, "summary")
+        text = console_table(summary)
     except FileNotFoundError:
         raise StudyError(str(args.out), "", "no summary.parquet: not a finished study output"
                          ) from None
-    print(console_table(summary))
-    with contextlib.suppress(FileNotFoundError):  # a study output from before the table
+    except TableError as exc:
+        raise StudyError(str(args.out), "", str(exc)) from None
+    except (KeyError, AttributeError, TypeError, ValueError) as exc:  # another table's columns
+        raise StudyError(str(args.out), "", f"summary.parquet is not a study summary "
+                         f"({type(exc).__name__}: {exc})") from None
+    print(text)
+    try:
         print(sbd_parameters_text(load_table(args.out, "sbd_parameters")))
+    except FileNotFoundError:  # a study output from before the table
+        pass
+    except (TableError, KeyError, AttributeError, TypeError, ValueError) as exc:
+        print(f"capacity: warning: {args.out}: sbd_parameters.parquet not shown ({exc})",
+              file=sys.stderr)
     return 0
 
 

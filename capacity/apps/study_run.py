@@ -12,7 +12,6 @@ import importlib.metadata
 import json
 import math
 import os
-import tempfile
 import time
 from dataclasses import dataclass
 from pathlib import Path
@@ -29,7 +28,7 @@ from capacity.run.engine import Engine, StudyResult, run_study
 from capacity.run.executors import DaskExecutor, Executor, LocalExecutor, Simulate
 from capacity.run.onboard_models import creep_reach_m
 from capacity.run.plans import corridor_of, line_notes, network_for, run_spec, sbd_of
-from capacity.run.results import tables, write_tables
+from capacity.run.results import tables, write_atomic, write_tables
 from capacity.run.spec import SchemePlan
 from capacity.run.statistical_plans import statistical_sbds
 from capacity.run.store import RunStore
@@ -230,8 +229,10 @@ def run(path: Path, study: Study, out_dir: Path, executor: Executor, force: bool
     engine = Engine(RunStore(out_dir / "runs"), executor, versions(), force)
     try:
         result = run_study(study, engine)
-    finally:
-        executor.shutdown()
+    except BaseException:  # interrupted (capacity.apps.signals) or broken: stop the runs now
+        executor.abort()
+        raise
+    executor.shutdown()
     frames = tables(result)
     by_point = report_schemes(result)
     frames["summary"] = with_occupancy(study, result, frames["summary"], by_point)
@@ -282,8 +283,6 @@ def _metadata(path: Path, study: Study, result: StudyResult, wall_s: float) -> d
 
 
 def _write_json(path: Path, data: dict[str, object]) -> None:
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", dir=path.parent)
-    with os.fdopen(fd, "w", encoding="utf-8") as f:
-        json.dump(data, f, indent=2, default=str)
-        f.write("\n")
-    os.replace(tmp, path)
+    """``data`` as JSON, atomically and readable by others (capacity.run.results.write_atomic)."""
+    text = json.dumps(data, indent=2, default=str) + "\n"
+    write_atomic(path, lambda tmp: tmp.write_text(text, encoding="utf-8"))

@@ -19,6 +19,10 @@ from matplotlib.figure import Figure
 
 CHART_FORMATS: Final = ("png", "svg", "pdf")
 DPI: Final = 150  # readable in print
+#: No creation date in a chart file, and SVG ids from a fixed salt: the same chart, the same
+#: bytes, whenever it is written (a PNG holds no date).
+_NO_DATE: Final = {"svg": {"Date": None}, "pdf": {"CreationDate": None}}
+_SVG_SALT: Final = "railway-capacity"
 
 
 def new_figure(*args: Any, **kwargs: Any) -> tuple[Figure, Any]:
@@ -44,12 +48,15 @@ def check_chart_path(path: Path) -> None:
 
 def write_figure(fig: Figure, path: Path) -> Path:
     """Write ``fig`` to ``path`` (format from the suffix) atomically, then close it: a temporary
-    file in the same folder, then a rename."""
+    file in the same folder, which savefig creates with the umask's mode (0644 under umask
+    022), then a rename.  The file holds no date, so the same chart gives the same bytes."""
     try:
         check_chart_path(path)
+        kind = path.suffix.lower().removeprefix(".")
         tmp = path.with_name(f".{path.name}.{os.getpid()}.partial")
         try:
-            fig.savefig(tmp, format=path.suffix.lower().removeprefix("."), dpi=DPI)
+            with matplotlib.rc_context({"svg.hashsalt": _SVG_SALT}):
+                fig.savefig(tmp, format=kind, dpi=DPI, metadata=_NO_DATE.get(kind))
             os.replace(tmp, path)
         finally:
             tmp.unlink(missing_ok=True)

@@ -11,17 +11,30 @@ worker with more threads would run two simulations in one process).  Both hand b
 
 Dask was chosen (over hand-written sockets or job arrays) because a ``LocalCluster`` and a real
 cluster are driven by the same client code, which the tests exercise end to end.
+
+Stopping: ``abort`` (an interrupted or failed sweep, capacity.apps.study_run) ends the runs
+under way.  Locally it sends every worker SIGTERM (each unwinds its run and exits,
+capacity.run.worker_guard), gives them ``STOP_GRACE_S`` seconds, kills what is left and
+joins the pool, so the parent leaves no process behind; a worker whose parent dies without
+stopping it (``kill -9``) ends itself (capacity.run.worker_guard).
 """
 
 from __future__ import annotations
 
 import multiprocessing
+import os
+import time
 from collections.abc import Callable
 from concurrent.futures import Future, ProcessPoolExecutor
-from typing import Any, Protocol
+from multiprocessing.connection import wait
+from typing import Any, Final, Protocol
 
 from capacity.run.records import RunRecords
 from capacity.run.spec import RunSpec
+from capacity.run.worker_guard import init_worker, run_guarded
+
+#: how long aborted workers get to unwind their runs before they are killed
+STOP_GRACE_S: Final = 5.0
 
 #: One run, in a worker process: a module-level function, so that it pickles by name.
 Simulate = Callable[[RunSpec], RunRecords]
@@ -32,7 +45,13 @@ class Executor(Protocol):
 
     def submit(self, spec: RunSpec) -> Future[RunRecords]: ...
 
-    def shutdown(self) -> None: ...
+    def shutdown(self) -> None:
+        """Wait for the runs under way, then release the workers."""
+        ...
+
+    def abort(self) -> None:
+        """Stop the runs under way and release the workers now."""
+        ...
 
 
 class LocalExecutor:
@@ -40,13 +59,27 @@ class LocalExecutor:
 
     def __init__(self, jobs: int, simulate: Simulate) -> None:
         context = multiprocessing.get_context("spawn")
-        self._pool = ProcessPoolExecutor(max_workers=jobs, mp_context=context)
+        self._pool = ProcessPoolExecutor(max_workers=jobs, mp_context=context,
+                                         initializer=init_worker, initargs=(os.getpid(),))
         self._simulate = simulate
 
     def submit(self, spec: RunSpec) -> Future[RunRecords]:
-        return self._pool.submit(self._simulate, spec)
+        return self._pool.submit(run_guarded, self._simulate, spec)
 
     def shutdown(self) -> None:
+        self._pool.shutdown(wait=True, cancel_futures=True)
+
+    def abort(self) -> None:
+        """SIGTERM to every worker, SIGKILL to those still alive after ``STOP_GRACE_S``,
+        then the pool's own shutdown (it finds its workers gone and fails their futures)."""
+        # the pool keeps no public list of its processes before Python 3.14's terminate_workers
+        workers = list((getattr(self._pool, "_processes", None) or {}).values())
+        for worker in workers:
+            worker.terminate()
+        _wait_all([w.sentinel for w in workers], STOP_GRACE_S)
+        for worker in workers:
+            if worker.is_alive():
+                worker.kill()
         self._pool.shutdown(wait=True, cancel_futures=True)
 
 
@@ -67,6 +100,20 @@ class DaskExecutor:
 
     def shutdown(self) -> None:
         self._client.close()
+
+    def abort(self) -> None:
+        """Closing the client releases its runs (a task already running on a worker ends
+        there: Dask cannot stop a running task)."""
+        self._client.close()
+
+
+def _wait_all(sentinels: list[int], timeout_s: float) -> None:
+    """Until every process of ``sentinels`` has ended, or ``timeout_s`` (``wait`` itself
+    returns at the first one)."""
+    deadline = time.monotonic() + timeout_s
+    while sentinels and (left_s := deadline - time.monotonic()) > 0:
+        ready = wait(sentinels, timeout=left_s)
+        sentinels = [s for s in sentinels if s not in ready]
 
 
 def _settle(done: Future[RunRecords], remote: Any) -> None:
