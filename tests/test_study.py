@@ -131,7 +131,7 @@ def test_minimal_study_takes_the_defaults() -> None:
         pytest.param('[[schemes]]\ntype = "fixed-block"\nrelease = "whole"\n',
                      "schemes[0].release", ["'whole'", "'sectional' or 'route'"],
                      id="unknown release"),
-        pytest.param('name = "no schemes"\n', "schemes", ["required"], id="no schemes"),
+        pytest.param('name = "no_schemes"\n', "schemes", ["required"], id="no schemes"),
         pytest.param('[timetable]\nheadway_s = "three minutes"\n' + ONE_SCHEME,
                      "timetable.headway_s", ["number", "min"], id="text for a number"),
         pytest.param('[timetable]\nheadway_s = "3 m"\n' + ONE_SCHEME,

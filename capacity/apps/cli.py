@@ -123,6 +123,15 @@ def main(simulate: Simulate, argv: list[str] | None = None) -> int:
     except BrokenPipeError:  # stdout closed early (``| head``): stop quietly
         os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
         return 1
+    except OSError as exc:  # a full or read-only disk, a folder it may not write
+        print(f"capacity: error: {_os_error(exc)}", file=sys.stderr)
+        return 1
+
+
+def _os_error(exc: OSError) -> str:
+    """``<file>: <reason>`` of an OS fault, as one line."""
+    reason = exc.strerror or str(exc) or type(exc).__name__
+    return f"{exc.filename}: {reason}" if exc.filename else reason
 
 
 def _run(args: argparse.Namespace, simulate: Simulate) -> int:

@@ -37,6 +37,14 @@ PositiveForce = Annotated[Newtons, POSITIVE]
 NonNegativeForce = Annotated[Newtons, NON_NEGATIVE]
 PositivePower = Annotated[Watts, POSITIVE]
 NonNegativeFloat = Annotated[float, NON_NEGATIVE]
+#: A name the outputs use in file and folder names (a study's name, a scheme's label): letters,
+#: digits, "_", "-" and "." not first, at most 64 -- no separator, no "..", never absolute, so
+#: nothing it names can leave the output folder.
+FileStem = Annotated[str, Field(pattern=r"^[A-Za-z0-9][A-Za-z0-9_.-]{0,63}$")]
+#: A chart's file name in the output folder: a FileStem ending in a format matplotlib writes.
+ChartFile = Annotated[str, Field(pattern=r"^[A-Za-z0-9][A-Za-z0-9_.-]{0,59}\.(png|svg|pdf)$")]
+#: The largest seed: SUMO's ``--seed`` is a C int.
+MAX_SEED: Final = 2**31 - 1
 
 
 class StrictModel(BaseModel):

@@ -16,7 +16,7 @@ from __future__ import annotations
 
 import dataclasses
 from collections.abc import Mapping
-from typing import Annotated, Any, Literal
+from typing import Annotated, Any, Final, Literal
 
 from pydantic import (
     Field,
@@ -33,6 +33,9 @@ from capacity.model.schemes import PTC_SCHEME_TYPES, SCHEME_TYPES, SchemeKind
 from capacity.model.stock import BUILT_IN_STOCK, RollingStock
 from capacity.study.adhesion import AdhesionConfig
 from capacity.study.fields import (
+    MAX_SEED,
+    ChartFile,
+    FileStem,
     NonNegativeMetres,
     NonNegativeSeconds,
     NonNegativeSpeed,
@@ -53,6 +56,13 @@ from capacity.study.search import (
     scan_grid_s,
 )
 from capacity.study.stock import SbdConfig, StockConfig, stock_from_config
+
+#: The shortest simulation step: below it SUMO's time arithmetic breaks down (its times are
+#: kept in milliseconds), and a real study never needs it.
+MIN_STEP_S: Final = 0.01
+#: The most trains a direction runs: a day of trains every 90 s, far beyond any study's need
+#: for a headway, and a bound on how long one run may take.
+MAX_TRAINS_PER_DIRECTION: Final = 1000
 
 
 class NetworkConfig(StrictModel):
@@ -133,7 +143,7 @@ class TimetableConfig(StrictModel):
     """The traffic; ``headway_s`` is only a default, the sweep searches the headway itself."""
 
     headway_s: PositiveSeconds = 180.0
-    trains_per_direction: Annotated[int, Field(ge=1)] = 8
+    trains_per_direction: Annotated[int, Field(ge=1, le=MAX_TRAINS_PER_DIRECTION)] = 8
     dwell_s: NonNegativeSeconds = 30.0
     # the routes trains run (up, down; with a branch also branch_up, branch_down; a user
     # network: its line.toml's directions), each a service every headway
@@ -190,7 +200,7 @@ class TimetableConfig(StrictModel):
             raise ValueError("route_file_types maps a route_file's vTypes: give route_file")
 
 
-Seed = Annotated[StrictInt, Field(ge=0)]
+Seed = Annotated[StrictInt, Field(ge=0, le=MAX_SEED)]
 
 
 class SweepConfig(StrictModel):
@@ -253,19 +263,19 @@ def _flat_axes(axes: Mapping[Any, Any], prefix: str = "") -> dict[str, Any]:
 
 
 class SimulationConfig(StrictModel):
-    step_length_s: Annotated[Seconds, Field(gt=0, le=5)] = 1.0
-    seed: Annotated[int, Field(ge=0)] = 0
+    step_length_s: Annotated[Seconds, Field(ge=MIN_STEP_S, le=5)] = 1.0
+    seed: Annotated[StrictInt, Field(ge=0, le=MAX_SEED)] = 0
     speed_tolerance_mps: NonNegativeSpeed = 0.05
     jobs: Annotated[int, Field(ge=1)] | None = None
 
 
 class OutputConfig(StrictModel):
     dir: str | None = None
-    chart: str = "headway.png"
+    chart: ChartFile = "headway.png"  # a file name in the output folder
 
 
 class Study(StrictModel):
-    name: str = "study"
+    name: FileStem = "study"  # the default output folder out/<name>
     description: str = ""
     network: NetworkConfig = NetworkConfig()
     rolling_stock: StockConfig = StockConfig()

@@ -10,12 +10,18 @@ from typing import Annotated, Final, Literal
 
 from pydantic import Field, field_validator, model_validator
 
-from capacity.study.fields import NonNegativeMetres, NonNegativeSeconds, PositiveMetres, StrictModel
+from capacity.study.fields import (
+    FileStem,
+    NonNegativeMetres,
+    NonNegativeSeconds,
+    PositiveMetres,
+    StrictModel,
+)
 
 
 class FixedBlockConfig(StrictModel):
     type: Literal["fixed-block"]
-    label: str | None = None
+    label: FileStem | None = None
     aspects: Literal[2, 3, 4] = 3
     block_length_m: PositiveMetres | None = None
     signal_positions_m: tuple[NonNegativeMetres, ...] | None = None
@@ -40,7 +46,7 @@ class FixedBlockConfig(StrictModel):
 
 class MovingBlockConfig(StrictModel):
     type: Literal["moving-block-worst-case"]
-    label: str | None = None
+    label: FileStem | None = None
     margin_m: NonNegativeMetres = 0.0
 
 
@@ -48,7 +54,7 @@ class MovingBlockStatisticalConfig(StrictModel):
     """Moving block whose SBD is the exceedance SBD of an SBD CONFIG file (``capacity sbd``)."""
 
     type: Literal["moving-block-statistical"]
-    label: str | None = None
+    label: FileStem | None = None
     margin_m: NonNegativeMetres = 0.0
     sbd_config: str = "sbd/thurston_table2.toml"  # relative to the study file
 
@@ -57,7 +63,7 @@ class MovingBlockAdhesionConfig(StrictModel):
     """Moving block on estimated adhesion: parts H+I from the adhesion map ahead (ch. 6-7)."""
 
     type: Literal["moving-block-adhesion"]
-    label: str | None = None
+    label: FileStem | None = None
     margin_m: NonNegativeMetres = 0.0
     sbd_config: str = "sbd/thurston_table5.toml"  # relative to the study file
     confirmations: Annotated[int, Field(ge=1)] = 2
@@ -70,7 +76,7 @@ class MovingBlockPtcConfig(StrictModel):
     margin, and each train's PTC penalty prediction plus target offset is its braking model."""
 
     type: Literal["moving-block-ptc"]
-    label: str | None = None
+    label: FileStem | None = None
     margin_m: NonNegativeMetres = 0.0
 
 
@@ -79,7 +85,7 @@ class MovingBlockEtcsConfig(StrictModel):
     ahead less the margin, and each train's ETCS supervision is its braking model."""
 
     type: Literal["moving-block-etcs"]
-    label: str | None = None
+    label: FileStem | None = None
     margin_m: NonNegativeMetres = 0.0
 
 
