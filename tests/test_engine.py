@@ -10,6 +10,7 @@ from pathlib import Path
 
 import pandas as pd
 import pytest
+from small_study import small_study
 
 from capacity.apps.study_run import run
 from capacity.run.executors import DaskExecutor
@@ -19,26 +20,7 @@ from traci_control.worker import simulate
 
 pytestmark = pytest.mark.integration
 
-SMALL = """name = "small"
-[network]
-n_stations = 3
-station_spacing_m = 1500.0
-exit_track_m = 1500.0
-[timetable]
-trains_per_direction = 4
-dwell_s = 20.0
-directions = ["up"]
-[[schemes]]
-type = "fixed-block"
-[[schemes]]
-type = "moving-block-worst-case"
-[sweep]
-coarse_headways_s = [40.0, 80.0, 160.0]
-resolution_s = 5.0
-axes = { "network.mas_mps" = ["40 mph", "50 mph"] }
-[simulation]
-seed = 7
-"""
+SMALL = small_study(axes=True)
 COMPARED = ["scheme", "point", "min_headway_s", "tph", "status", "approaches", "overruns"]
 
 
@@ -154,8 +136,8 @@ def test_dask_local_cluster_gives_identical_results(study_file: Path, reference:
 def test_a_failing_run_is_reported_and_the_others_finish(tmp_path: Path) -> None:
     """An SBD that outbrakes the train fails its runs; the other scheme still gets a result."""
     path = tmp_path / "unsafe.toml"
-    unsafe = (SMALL.replace('axes = { "network.mas_mps" = ["40 mph", "50 mph"] }\n', "")
-              .replace('type = "fixed-block"\n', 'type = "fixed-block"\nblock_length_m = 800.0\n'))
+    unsafe = small_study().replace('type = "fixed-block"\n',
+                                   'type = "fixed-block"\nblock_length_m = 800.0\n')
     path.write_text(unsafe + '[sbd]\nbrake_rate_mps2 = 6.0\nreaction_time_s = 0.0\n')
     out = tmp_path / "out"
     result = capacity("run", path, "--out", out, "--jobs", "2")

@@ -21,6 +21,7 @@ from concurrent.futures import Future
 from pathlib import Path
 
 import pytest
+from small_study import small_study
 
 from capacity.run.executors import LocalExecutor
 from capacity.run.folder_lock import LOCK_NAME, FolderBusy, locked_folder
@@ -31,25 +32,7 @@ psutil = pytest.importorskip("psutil")
 #: how long a stopped run's processes may take to be gone
 GONE_S = 10.0
 
-SMALL = """name = "small"
-[network]
-n_stations = 3
-station_spacing_m = 1500.0
-exit_track_m = 1500.0
-[timetable]
-trains_per_direction = 4
-dwell_s = 20.0
-directions = ["up"]
-[[schemes]]
-type = "fixed-block"
-[[schemes]]
-type = "moving-block-worst-case"
-[sweep]
-coarse_headways_s = [40.0, 80.0, 160.0]
-resolution_s = 5.0
-[simulation]
-seed = 7
-"""
+SMALL = small_study()
 
 
 # --- the output folder's lock ----------------------------------------------------------------
