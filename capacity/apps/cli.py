@@ -12,7 +12,8 @@ emergency braking and the enforcement decisions, TTCI PBEA v3.3 (``capacity.apps
 ``capacity etcs CASE.toml [--json] [--curve] [--plot FILE.png]`` computes the ETCS permitted
 speeds EBI, SBI, W and P by Friman's merged-table algorithm (``capacity.apps.etcs_case``).
 
-Exit codes: 0 done; 1 a run failed (the others finish and are reported) or SUMO could not run;
+Exit codes: 0 done; 1 a run failed (the others finish and are reported), SUMO could not run, or an
+OS fault (a full or read-only disk: one line);
 2 bad input (one line naming the file and the field, nothing written), or the output folder is
 in use by another ``capacity run`` (capacity.run.folder_lock); 130 interrupted (SIGINT), 143
 terminated (SIGTERM): the workers stopped, finished runs kept (capacity.apps.signals).
