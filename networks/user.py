@@ -51,6 +51,7 @@ from collections.abc import Mapping
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Final
+from xml.etree.ElementTree import ParseError
 from xml.sax import SAXException
 
 import sumolib
@@ -172,6 +173,37 @@ def _file(folder: Path, where: str, value: object, default: str) -> Path:
     return path.resolve()
 
 
+#: What sumolib raises on a file that is not what it should be (not XML, another kind of file,
+#: references to what the net lacks).
+_UNREADABLE: Final = (OSError, ValueError, KeyError, IndexError, AttributeError, TypeError,
+                      SAXException, ParseError)
+
+
+def _read_net(net_file: Path) -> Any:
+    """The SUMO net (sumolib); ValueError naming the file when it is not one."""
+    try:
+        sumo_net = sumolib.net.readNet(str(net_file))
+    except _UNREADABLE as exc:
+        raise _fail(net_file.name, f"not a SUMO net ({_first_line(exc)})") from None
+    if not sumo_net.getEdges():
+        raise _fail(net_file.name, "not a SUMO net (no edges)")
+    return sumo_net
+
+
+def _read_stops(sumo_net: Any, add_file: Path) -> dict[str, Any]:
+    """The trainStops and busStops of the additional file; ValueError naming the file when it
+    is not one of this net."""
+    try:
+        return read_stops(sumo_net, add_file)
+    except _UNREADABLE as exc:
+        raise _fail(add_file.name, f"not an additional file of stops on this net "
+                    f"({_first_line(exc)})") from None
+
+
+def _first_line(exc: BaseException) -> str:
+    return (str(exc).splitlines() or [type(exc).__name__])[0][:120]
+
+
 def _route_edges(sumo_net: Any, net_file: Path, directions: tuple[UserDirection, ...]
                  ) -> list[Any]:
     """The sumolib edges of every route (ValueError naming those the network lacks)."""
@@ -232,7 +264,8 @@ def load_user_line(folder: Path, description: Mapping[str, Any] | None = None) -
     add_file = _file(
         folder, f"{source}: additional_file", description.get("additional_file"), f"{name}.add.xml"
     )
-    sumo_net = sumolib.net.readNet(str(net_file))
+    sumo_net = _read_net(net_file)
+    _read_stops(sumo_net, add_file)
     if "lines" in description:
         ptlines_file = _file(folder, f"{source}: ptlines_file", description.get("ptlines_file"),
                              PTLINES_FILE)
@@ -266,10 +299,10 @@ def _from_ptlines(source: str, description: Mapping[str, Any], sumo_net: Any, ad
     if "directions" in description:
         raise _fail(f"{source}: lines", "give lines or directions, not both")
     wanted = _ids(f"{source}: lines", description["lines"])
+    stops = _read_stops(sumo_net, add_file)
     try:
-        stops = read_stops(sumo_net, add_file)
         groups = ptline_groups(ptlines_file)
-    except (OSError, ValueError, KeyError, AttributeError, SAXException) as exc:
+    except _UNREADABLE as exc:
         raise _fail(f"{ptlines_file.name}", f"not a ptLine file of this net ({exc})") from None
     lines = []
     for name in wanted:

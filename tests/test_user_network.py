@@ -127,3 +127,20 @@ def test_a_route_through_a_lane_that_forbids_the_train_names_the_edge(tmp_path: 
                    "directions": {"up": {"route": ["ab", "bc"]}}}
     with pytest.raises(ValueError, match=r"edge\(s\) \['bc'\] forbid 'rail', which the other"):
         load_user_line(tmp_path, description)
+
+
+@pytest.mark.parametrize(("file", "content", "message"), [
+    ("example_user_line.net.xml", b"root:x:0:0:root:/root:/bin/bash\n", "not a SUMO net"),
+    ("example_user_line.net.xml", b"\x00\xff garbage", "not a SUMO net"),
+    ("example_user_line.net.xml", b"<routes/>\n", "not a SUMO net (no edges)"),
+    ("example_user_line.add.xml", b"<additional><trainStop", "not an additional file"),
+])
+def test_a_file_that_is_not_what_it_should_be_is_one_line(
+        tmp_path: Path, file: str, content: bytes, message: str) -> None:
+    """A net or stops file that is not one (another file, garbage, another XML) is refused
+    naming the file, as a ValueError the study loader turns into one line (issue 14)."""
+    folder = tmp_path / "example_user_line"
+    shutil.copytree(EXAMPLE_FOLDER, folder)
+    (folder / file).write_bytes(content)
+    with pytest.raises(ValueError, match=f"^{re.escape(file)}: {re.escape(message)}"):
+        load_user_line(folder)
