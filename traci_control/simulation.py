@@ -24,6 +24,7 @@ from capacity.run.spec import (
     RunSpec,
     SchemePlan,
     built_network,
+    run_tmp_prefix,
 )
 from networks.build import BuiltNetwork
 from networks.track_graph import track_graph
@@ -62,7 +63,7 @@ def sumo_session(
     """Start SUMO on the run's network with the train type and routes; close it after."""
     net = network or built_network(spec)
     tracks = {r: track_database(net, r) for r in run_routes(net, spec.timetable.directions)}
-    with tempfile.TemporaryDirectory(prefix="capacity-run-") as tmp:
+    with tempfile.TemporaryDirectory(prefix=run_tmp_prefix()) as tmp:
         route_file = write_route_file(
             Path(tmp) / "trains.rou.xml",
             _sumo_stocks(spec),

@@ -9,6 +9,7 @@ study parsing.
 from __future__ import annotations
 
 import math
+import os
 from dataclasses import dataclass
 from typing import Final, Literal, TypeVar
 
@@ -24,6 +25,16 @@ from capacity.ptc.driving import PtcSetup
 from networks.build import BuiltNetwork, build_network
 from networks.lrt import CorridorSpec
 from networks.user import UserLine, user_network
+
+#: A run's temporary folder (traci_control.simulation) starts with this, then its process's pid.
+RUN_TMP_PREFIX: Final = "capacity-run-"
+
+
+def run_tmp_prefix() -> str:
+    """The prefix of this process's run folders (a stopped worker removes what is left of
+    them: capacity.run.worker_guard)."""
+    return f"{RUN_TMP_PREFIX}{os.getpid()}-"
+
 
 #: vType maxSpeed and the top of every SBD table, as a multiple of the MAS: only the
 #: controller limits the speed.

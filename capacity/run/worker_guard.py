@@ -23,16 +23,19 @@ from __future__ import annotations
 
 import ctypes
 import os
+import shutil
 import signal
 import sys
+import tempfile
 import threading
 import time
 from collections.abc import Callable
+from pathlib import Path
 from types import FrameType
 from typing import Final
 
 from capacity.run.records import RunRecords
-from capacity.run.spec import RunSpec
+from capacity.run.spec import RunSpec, run_tmp_prefix
 
 #: option of prctl(2) that sets the signal sent at the parent's death, <linux/prctl.h>
 PR_SET_PDEATHSIG: Final = 1
@@ -64,7 +67,15 @@ def run_guarded(simulate: Callable[[RunSpec], RunRecords], spec: RunSpec) -> Run
     try:
         return simulate(spec)
     except WorkerStopped:
+        _remove_run_folders()
         os._exit(STOPPED_EXIT)
+
+
+def _remove_run_folders() -> None:
+    """What is left of this worker's run folders, even one a signal interrupted between its
+    making and its ``with`` block."""
+    for folder in Path(tempfile.gettempdir()).glob(f"{run_tmp_prefix()}*"):
+        shutil.rmtree(folder, ignore_errors=True)
 
 
 def _stop(signum: int, frame: FrameType | None) -> None:
