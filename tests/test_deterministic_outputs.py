@@ -17,30 +17,13 @@ from pathlib import Path
 
 import pandas as pd
 import pytest
+from small_study import small_study
 
 from capacity.run.results import INVOCATION_COLUMNS
 
 pytestmark = pytest.mark.integration
 
-TINY = """name = "tiny"
-[network]
-n_stations = 3
-station_spacing_m = 1200.0
-exit_track_m = 1200.0
-[timetable]
-trains_per_direction = 3
-dwell_s = 20.0
-directions = ["up"]
-[[schemes]]
-type = "fixed-block"
-[[schemes]]
-type = "moving-block-worst-case"
-[sweep]
-coarse_headways_s = [40.0, 80.0, 160.0]
-resolution_s = 10.0
-[simulation]
-seed = 7
-"""
+TINY = small_study(name="tiny", spacing_m=1200.0, trains=3, resolution_s=10.0)
 
 
 def capacity_run(study: Path, out: Path, jobs: int) -> None:

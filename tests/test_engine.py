@@ -10,7 +10,7 @@ from pathlib import Path
 
 import pandas as pd
 import pytest
-from small_study import small_study
+from small_study import finished_runs, small_study
 
 from capacity.apps.study_run import run
 from capacity.run.executors import DaskExecutor
@@ -27,14 +27,6 @@ COMPARED = ["scheme", "point", "min_headway_s", "tph", "status", "approaches", "
 def capacity(*args: str | Path) -> subprocess.CompletedProcess[str]:
     return subprocess.run([sys.executable, "-m", "capacity_cli", *map(str, args)],
                           capture_output=True, text=True, timeout=600, check=False)
-
-
-def finished_runs(out: Path) -> set[str]:
-    runs = out / "runs"
-    if not runs.is_dir():
-        return set()
-    return {p.name for p in runs.iterdir()
-            if p.is_dir() and not p.name.startswith(".") and "." not in p.name}
 
 
 @pytest.fixture(scope="module")

@@ -21,7 +21,7 @@ from concurrent.futures import Future
 from pathlib import Path
 
 import pytest
-from small_study import small_study
+from small_study import finished_runs, small_study
 
 from capacity.run.executors import LocalExecutor
 from capacity.run.folder_lock import LOCK_NAME, FolderBusy, locked_folder
@@ -164,14 +164,6 @@ def _group(pgid: int) -> list[int]:
         except (OSError, psutil.Error):
             continue
     return pids
-
-
-def finished_runs(out: Path) -> set[str]:
-    runs = out / "runs"
-    if not runs.is_dir():
-        return set()
-    return {p.name for p in runs.iterdir()
-            if p.is_dir() and not p.name.startswith(".") and "." not in p.name}
 
 
 @pytest.fixture(scope="module")
